@@ -1,0 +1,138 @@
+"""Turning a method's raw answer (a curve or a polyline) into a certified :class:`PlanResult`.
+
+Every method ends here, so no method can mark its own path feasible: ``feasible`` is set only
+from the certificates of :mod:`hybridplan.certify`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from .certify import Certificate, certify_curve, certify_polyline
+from .curves import BSplineCurve
+from .metrics import path_metrics, polyline_length
+from .result import PlanResult, Status
+from .scenario import Scenario
+
+__all__ = ["finish", "dense_path", "empty_result", "MIN_CURVE_SAMPLES"]
+
+#: fewest points in the ``path`` of a curve method (formats.md asks for at least 200)
+MIN_CURVE_SAMPLES = 200
+_MAX_CURVE_SAMPLES = 1 << 15
+
+
+def dense_path(curve: BSplineCurve, scenario: Scenario) -> tuple[np.ndarray, Certificate]:
+    """A polyline sample of ``curve`` dense enough for its chords to keep the clearance.
+
+    A chord of a curve of curvature kappa between samples ``h`` apart cuts inside it by about
+    ``kappa h^2 / 8``; the sample count starts at one point per 0.2 % of the world's size (at least
+    200) and doubles until the polyline itself is certified (or a cap of 32768 points).
+    """
+    n = max(MIN_CURVE_SAMPLES, int(np.ceil(curve.length / (0.002 * scenario.world.size))) + 1)
+    while True:
+        path = curve.sample(n)
+        path[0], path[-1] = scenario.start, scenario.goal
+        cert = certify_polyline(path, scenario.world, scenario.clearance, scenario.max_curvature)
+        if cert.feasible or n >= _MAX_CURVE_SAMPLES:
+            return path, cert
+        n = min(2 * n, _MAX_CURVE_SAMPLES)
+
+
+def _combine(curve_cert: Certificate, poly_cert: Certificate) -> Certificate:
+    if curve_cert.feasible and not poly_cert.feasible:
+        return dataclasses.replace(
+            curve_cert, feasible=False, message=f"curve certified, but its sampled path is not: {poly_cert.message}"
+        )
+    return curve_cert
+
+
+def finish(
+    scenario: Scenario,
+    method: str,
+    *,
+    curve: BSplineCurve | None = None,
+    path: np.ndarray | None = None,
+    status: Status | None = None,
+    message: str = "",
+    timings: dict[str, float] | None = None,
+    history: dict[str, list] | None = None,
+    seed: int | None = None,
+    stages: dict[str, PlanResult] | None = None,
+    options: Any = None,
+    metrics: dict[str, Any] | None = None,
+) -> PlanResult:
+    """Certify a method's answer and assemble its result.
+
+    Parameters
+    ----------
+    curve : BSplineCurve, optional
+        The final curve of a curve method; its dense ``path`` is sampled here.
+    path : ndarray (n, 2), optional
+        The final polyline of a polyline method (ignored when ``curve`` is given).
+    status : Status, optional
+        The method's own verdict when it found no usable path (``INFEASIBLE``, ``TIMEOUT``,
+        ``FAILED``, ``INVALID_QUERY``). Otherwise the status follows the certificate:
+        ``SOLVED`` when certified, ``APPROXIMATE`` when not.
+    message : str
+        What the method has to say; the certificate's verdict is appended.
+    """
+    timings = dict(timings or {})
+    extra = dict(metrics or {})
+    opts = dataclasses.asdict(options) if dataclasses.is_dataclass(options) else dict(options or {})
+    cert: Certificate | None = None
+    if curve is not None:
+        curve_cert = certify_curve(curve, scenario.world, scenario.clearance, scenario.max_curvature)
+        poly, poly_cert = dense_path(curve, scenario)
+        cert = _combine(curve_cert, poly_cert)
+        length = curve.length
+    elif path is not None and len(path) >= 2:
+        poly = np.asarray(path, dtype=float)
+        cert = certify_polyline(poly, scenario.world, scenario.clearance, scenario.max_curvature)
+        length = polyline_length(poly)
+    else:
+        poly = np.zeros((0, 2))
+        length = float("inf")
+
+    feasible = bool(cert is not None and cert.feasible)
+    if feasible:
+        final_status = Status.SOLVED
+    elif status is not None and status != Status.SOLVED:
+        final_status = status
+    elif cert is not None:
+        final_status = Status.APPROXIMATE
+    else:
+        final_status = Status.FAILED
+    parts = [message] if message else []
+    if cert is not None:
+        parts.append(cert.message)
+    out_metrics = path_metrics(poly, scenario.world, scenario.clearance, curve) if len(poly) >= 2 else {}
+    if cert is not None:
+        out_metrics["certified_min_clearance"] = cert.min_clearance
+        if cert.max_curvature is not None:
+            out_metrics["certified_max_curvature"] = cert.max_curvature
+    out_metrics.update(extra)
+    return PlanResult(
+        scenario=scenario.name,
+        method=method,
+        status=final_status,
+        message="; ".join(parts) if parts else final_status.value,
+        path=poly,
+        feasible=feasible,
+        length=float(length),
+        curve=curve,
+        timings=timings,
+        metrics=out_metrics,
+        history=dict(history or {}),
+        seed=seed,
+        stages=dict(stages or {}),
+        certificate=cert,
+        options=opts,
+    )
+
+
+def empty_result(scenario: Scenario, method: str, status: Status, message: str, **kw) -> PlanResult:
+    """A result with no path (every key of the result format present)."""
+    return finish(scenario, method, status=status, message=message, **kw)

@@ -1,0 +1,246 @@
+"""The seed method: PSO over the free points of a curve family, scored by the seed cost.
+
+A particle is the ``n_free`` free points of a path ``[start, free..., goal]`` (flattened to
+``2 * n_free`` coordinates, each inside the world's bounds). The whole swarm's paths are sampled in
+one matrix product with the family's cached basis matrix and scored by
+:func:`hybridplan.cost.seed_cost`.
+
+Methods registered here: ``pso`` (clamped B-spline, global-best PSO: the seed's settings),
+``pso-bezier`` (composite C1 cubic Bezier through the points), ``pso-spline`` (interpolating cubic
+spline, the Yarpiz model) and ``dms-pso`` (B-spline with DMS-PSO).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from .assemble import finish
+from .cost import DEFAULT_BETA, seed_cost, seed_cost_xy
+from .curves import CURVE_KINDS, CurveFamily, curve_family
+from .errors import OptionsError
+from .pso import PSOOptions, pso
+from .registry import coerce_options, register_method
+from .validation import check_float, check_int
+from .result import PlanResult, Status
+from .scenario import Scenario
+
+__all__ = ["SeedPlannerOptions", "SearchOutcome", "search", "run_pso"]
+
+
+@dataclass(frozen=True)
+class SeedPlannerOptions:
+    """Options of the seed method (defaults: the seed paper's).
+
+    Attributes
+    ----------
+    curve : {"bspline", "bezier", "spline"}, default "bspline"
+        The curve family (see :func:`hybridplan.curves.curve_family`).
+    n_free : int, default 3
+        Free points between start and goal.
+    degree : int, default 3
+        B-spline degree (``curve="bspline"``).
+    n_samples : int, default 100
+        Samples per path for the cost.
+    beta : float, default 100
+        Penalty weight of the seed cost.
+    margin : float or None, default None
+        Extra distance, metres, by which obstacles are grown in the cost beyond the scenario's
+        clearance. The seed cost only sees samples and trades a little penetration for length, so
+        its optimum grazes obstacles; a small margin turns that into a certified gap. ``None`` means
+        0.1 % of the world's diagonal; 0 is the seed's exact cost.
+    pso : PSOOptions
+        The swarm's settings (a dict of its fields is accepted).
+    """
+
+    curve: str = "bspline"
+    n_free: int = 3
+    degree: int = 3
+    n_samples: int = 100
+    beta: float = DEFAULT_BETA
+    margin: float | None = None
+    pso: PSOOptions = field(default_factory=PSOOptions)
+
+    def __post_init__(self):
+        if self.curve not in CURVE_KINDS:
+            raise OptionsError("curve", f"one of {CURVE_KINDS}", self.curve)
+        check_int(self.n_free, "n_free", 0)
+        check_int(self.degree, "degree", 1)
+        check_int(self.n_samples, "n_samples", 2)
+        check_float(self.beta, "beta", 0.0)
+        if self.margin is not None:
+            check_float(self.margin, "margin", 0.0)
+        if isinstance(self.pso, Mapping) or self.pso is None:
+            object.__setattr__(self, "pso", coerce_options(PSOOptions, self.pso, "pso"))
+        elif not isinstance(self.pso, PSOOptions):
+            raise OptionsError("pso", "a PSOOptions or a dict of its fields", self.pso)
+
+
+@dataclass(frozen=True)
+class BezierPSOOptions(SeedPlannerOptions):
+    """:class:`SeedPlannerOptions` with ``curve="bezier"``."""
+
+    curve: str = "bezier"
+
+
+@dataclass(frozen=True)
+class SplinePSOOptions(SeedPlannerOptions):
+    """:class:`SeedPlannerOptions` with ``curve="spline"``."""
+
+    curve: str = "spline"
+
+
+@dataclass(frozen=True)
+class DMSPSOOptions(SeedPlannerOptions):
+    """:class:`SeedPlannerOptions` with ``pso.variant="dms"``."""
+
+    pso: PSOOptions = field(default_factory=lambda: PSOOptions(variant="dms"))
+
+
+@dataclass
+class SearchOutcome:
+    """What the global search found.
+
+    Attributes
+    ----------
+    family : CurveFamily
+        ``family.curve(points)`` is the curve of a point set.
+    best_points : ndarray (n_points, 2)
+        Start, the best free points, goal.
+    best_cost, best_length, best_violation : float
+    personal_best_points : ndarray (n_particles, n_points, 2)
+    personal_best_costs : ndarray (n_particles,)
+    history : dict of str to list
+        ``best_cost`` after every iteration.
+    nit, nfev : int
+    stop_reason : str
+    seconds : float
+    """
+
+    family: CurveFamily
+    best_points: np.ndarray
+    best_cost: float
+    best_length: float
+    best_violation: float
+    personal_best_points: np.ndarray
+    personal_best_costs: np.ndarray
+    history: dict[str, list]
+    nit: int
+    nfev: int
+    stop_reason: str
+    seconds: float
+
+
+def _points(scenario: Scenario, free: np.ndarray) -> np.ndarray:
+    """``(batch, 2 * n_free)`` -> ``(batch, n_free + 2, 2)`` with start and goal attached."""
+    b = free.shape[0]
+    ends = np.broadcast_to(np.asarray([scenario.start, scenario.goal]), (b, 2, 2))
+    return np.concatenate([ends[:, :1], free.reshape(b, -1, 2), ends[:, 1:]], axis=1)
+
+
+def search(
+    scenario: Scenario,
+    options: SeedPlannerOptions = SeedPlannerOptions(),
+    *,
+    seed: int,
+    time_limit: float | None = None,
+    callback=None,
+) -> SearchOutcome:
+    """Run the seed method's PSO on a scenario (plain data in, plain data out)."""
+    t0 = time.perf_counter()
+    family = curve_family(options.curve, options.n_free + 2, options.degree)
+    sample = family.sample_matrix(options.n_samples)
+    world, beta = scenario.world, options.beta
+    clearance = scenario.clearance + (1e-3 * world.size if options.margin is None else options.margin)
+    # samples = S @ [start, free..., goal]: the fixed ends are a constant offset, and x and y of the
+    # whole swarm come out of one matrix product each
+    free_t = np.ascontiguousarray(sample[:, 1:-1].T)
+    base = np.outer(sample[:, 0], scenario.start) + np.outer(sample[:, -1], scenario.goal)
+
+    def objective(x: np.ndarray) -> np.ndarray:
+        xs = x[:, 0::2] @ free_t
+        xs += base[:, 0]
+        ys = x[:, 1::2] @ free_t
+        ys += base[:, 1]
+        return seed_cost_xy(xs, ys, world, clearance, beta).cost
+
+    x0, y0, x1, y1 = world.bounds
+    lower = np.tile([x0, y0], options.n_free)
+    upper = np.tile([x1, y1], options.n_free)
+    deadline = None if time_limit is None else t0 + time_limit
+    out = pso(objective, lower, upper, options.pso, rng=np.random.default_rng(seed), deadline=deadline, callback=callback)
+    best = _points(scenario, out.x[None])[0]
+    # reported figures are the seed cost at the scenario's own clearance (without the margin)
+    terms = seed_cost(family.samples(best, options.n_samples), world, scenario.clearance, beta)
+    return SearchOutcome(
+        family=family,
+        best_points=best,
+        best_cost=float(terms.cost),
+        best_length=float(terms.length),
+        best_violation=float(terms.violation),
+        personal_best_points=_points(scenario, out.personal_best_x),
+        personal_best_costs=out.personal_best_f,
+        history={"best_cost": list(out.best_cost_history)},
+        nit=out.nit,
+        nfev=out.nfev,
+        stop_reason=out.stop_reason,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def outcome_result(scenario: Scenario, method: str, options: SeedPlannerOptions, seed: int, s: SearchOutcome) -> PlanResult:
+    """The :class:`PlanResult` of a search outcome (certified by :func:`hybridplan.assemble.finish`)."""
+    t1 = time.perf_counter()
+    curve = s.family.curve(s.best_points)
+    status = Status.TIMEOUT if s.stop_reason == "time_limit" and s.best_violation > 0 else None
+    result = finish(
+        scenario,
+        method,
+        curve=curve,
+        status=status,
+        message=f"PSO stopped after {s.nit} iterations ({s.stop_reason}); seed cost {s.best_cost:.6g}",
+        timings={"pso": s.seconds},
+        history=s.history,
+        seed=seed,
+        options=options,
+        metrics={
+            "cost": s.best_cost,
+            "sampled_length": s.best_length,
+            "violation": s.best_violation,
+            "iterations": s.nit,
+            "evaluations": s.nfev,
+        },
+    )
+    result.timings["certify"] = time.perf_counter() - t1
+    return result
+
+
+def _make_runner(method: str):
+    def run(scenario: Scenario, options: SeedPlannerOptions, *, seed: int, time_limit=None, callback=None) -> PlanResult:
+        s = search(scenario, options, seed=seed, time_limit=time_limit, callback=callback)
+        return outcome_result(scenario, method, options, seed, s)
+
+    run.__name__ = f"run_{method.replace('-', '_')}"
+    run.__doc__ = f"Run method ``{method}``: the seed PSO (see :func:`search`), certified."
+    return run
+
+
+run_pso = register_method(
+    "pso", SeedPlannerOptions, randomised=True,
+    description="the seed method: global-best PSO over 3 free B-spline control points",
+)(_make_runner("pso"))
+register_method(
+    "pso-bezier", BezierPSOOptions, randomised=True,
+    description="PSO over the via points of a composite C1 cubic Bezier curve",
+)(_make_runner("pso-bezier"))
+register_method(
+    "pso-spline", SplinePSOOptions, randomised=True,
+    description="PSO over the via points of an interpolating cubic spline (the Yarpiz model)",
+)(_make_runner("pso-spline"))
+register_method(
+    "dms-pso", DMSPSOOptions, randomised=True,
+    description="Liang & Suganthan's dynamic multi-swarm PSO over B-spline control points",
+)(_make_runner("dms-pso"))

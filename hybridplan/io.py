@@ -1,0 +1,66 @@
+"""Reading and writing the scenario and result JSON formats of ``formats.md``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ScenarioError
+from .scenario import Scenario
+
+__all__ = ["load_scenario", "save_scenario", "save_result", "load_result", "as_scenario"]
+
+
+def _reject_constant(name: str):
+    raise ScenarioError("scenario", "finite JSON numbers", name, detail="NaN and Infinity are not allowed")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario JSON file; relative map paths resolve against its folder."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError("scenario", "a readable scenario file", str(path), detail=exc.strerror) from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError("scenario", "valid JSON", str(path), detail=f"line {exc.lineno}: {exc.msg}") from None
+    scen = Scenario.from_dict(data, base_dir=path.parent)
+    return scen.replace(source=path)
+
+
+def save_scenario(scenario: Scenario, path: str | Path) -> None:
+    """Write a scenario as JSON."""
+    Path(path).write_text(json.dumps(scenario.to_dict(), indent=2) + "\n")
+
+
+def save_result(result, path: str | Path) -> None:
+    """Write a :class:`~hybridplan.PlanResult` as the result JSON of ``formats.md``."""
+    Path(path).write_text(json.dumps(result.to_dict(), allow_nan=False) + "\n")
+
+
+def load_result(path: str | Path) -> dict:
+    """Read a result JSON file as a dict."""
+    return json.loads(Path(path).read_text())
+
+
+def as_scenario(obj: Any) -> Scenario:
+    """A :class:`Scenario` from a Scenario, a dict, a JSON file path, or a built-in scenario name."""
+    if isinstance(obj, Scenario):
+        return obj
+    if isinstance(obj, Mapping):
+        return Scenario.from_dict(obj)
+    if isinstance(obj, (str, Path)):
+        from .builtins import builtin_names, load_builtin
+
+        p = Path(obj)
+        if isinstance(obj, str) and obj in builtin_names():
+            return load_builtin(obj)
+        if p.suffix == ".json" or p.exists():
+            return load_scenario(p)
+        raise ScenarioError(
+            "scenario", f"a scenario file or a built-in name ({', '.join(builtin_names())})", str(obj)
+        )
+    raise ScenarioError("scenario", "a Scenario, a dict, a file path or a built-in name", obj)

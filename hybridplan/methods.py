@@ -1,0 +1,9 @@
+"""Imports every module that registers a planning method (see :mod:`hybridplan.registry`).
+
+Each module keeps its heavy dependency (casadi, ompl) behind a lazy import, so loading the
+registry stays cheap.
+"""
+
+from . import global_search  # noqa: F401  pso, pso-bezier, pso-spline, dms-pso
+from . import hybrid  # noqa: F401  hybrid, refine, graph+refine
+from .baselines import ompl  # noqa: F401  rrtstar, informed_rrtstar, bitstar, prmstar, rrtconnect

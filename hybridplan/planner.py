@@ -1,0 +1,120 @@
+"""`plan()`: the one entry point, in the manner of ``scipy.optimize.minimize``."""
+
+from __future__ import annotations
+
+import math
+import time
+from functools import lru_cache
+from typing import Any, Callable
+
+import numpy as np
+
+from .errors import OptionsError
+from .io import as_scenario
+from .metrics import gap_pct
+from .registry import coerce_options, get_method
+from .result import PlanResult
+from .scenario import Scenario
+
+__all__ = ["plan", "optimal_length", "DEFAULT_METHOD"]
+
+#: the method ``plan`` and the CLI use when none is named
+DEFAULT_METHOD = "hybrid"
+
+
+def _check_seed(seed: Any) -> int | None:
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (0 <= int(seed) < 2**63):
+        raise OptionsError("seed", "None or an integer in [0, 2**63)", seed)
+    return int(seed)
+
+
+def _check_time_limit(time_limit: Any) -> float | None:
+    if time_limit is None:
+        return None
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.integer, np.floating)):
+        raise OptionsError("time_limit", "None or a number of seconds > 0", time_limit)
+    t = float(time_limit)
+    if not math.isfinite(t) or t <= 0:
+        raise OptionsError("time_limit", "a finite number of seconds > 0", time_limit)
+    return t
+
+
+@lru_cache(maxsize=64)
+def _oracle_length(scenario: Scenario) -> float | None:
+    from .oracle import shortest_path, supports
+
+    if not supports(scenario):
+        return None
+    res = shortest_path(scenario)
+    return float(res.length) if res.status == "solved" else None
+
+
+def optimal_length(scenario: Scenario) -> float | None:
+    """The exact shortest feasible path length (ignoring any curvature bound), or ``None``.
+
+    ``None`` when the oracle does not support the world (e.g. occupancy grids) or no path exists.
+    Cached per scenario.
+    """
+    return _oracle_length(scenario)
+
+
+def plan(
+    scenario: Scenario | str | dict,
+    method: str = DEFAULT_METHOD,
+    *,
+    options: Any = None,
+    seed: int | None = None,
+    time_limit: float | None = None,
+    callback: Callable[..., Any] | None = None,
+    optimality_gap: bool = True,
+) -> PlanResult:
+    """Plan a path.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, path or dict
+        A :class:`Scenario`, a scenario JSON file, a built-in scenario name, or a scenario dict.
+    method : str
+        A registered method (see :func:`hybridplan.method_names`); default ``"hybrid"``.
+    options : dataclass or dict, optional
+        The method's options (its ``options_type``), or a dict of its fields. Unknown keys raise.
+    seed : int, optional
+        Seed of randomised methods; drawn at random (and recorded in the result) when ``None``.
+    time_limit : float, optional
+        Wall-clock budget in seconds, honoured by every method.
+    callback : callable, optional
+        Progress callback; its arguments depend on the method (PSO: ``callback(iteration, best_cost)``).
+    optimality_gap : bool
+        Add ``optimal_length`` and ``gap_pct`` to the metrics where the exact oracle applies.
+
+    Returns
+    -------
+    PlanResult
+        Never ``None``; solver failures are reported in ``status``.
+
+    Raises
+    ------
+    ScenarioError, UnknownMethodError, OptionsError
+        ``ValueError`` subclasses for malformed input, raised before any work.
+    """
+    scen = as_scenario(scenario)
+    m = get_method(method)
+    opts = coerce_options(m.options_type, options)
+    seed = _check_seed(seed)
+    time_limit = _check_time_limit(time_limit)
+    if callback is not None and not callable(callback):
+        raise OptionsError("callback", "None or a callable", callback)
+    if m.randomised and seed is None:
+        seed = int(np.random.SeedSequence().entropy % (2**32))
+    t0 = time.perf_counter()
+    result = m.run(scen, opts, seed=seed if m.randomised else None, time_limit=time_limit, callback=callback)
+    result.timings["total"] = time.perf_counter() - t0
+    if optimality_gap:
+        t1 = time.perf_counter()
+        opt = optimal_length(scen)
+        result.timings["oracle"] = time.perf_counter() - t1
+        result.metrics["optimal_length"] = opt
+        result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and math.isfinite(result.length) else None
+    return result

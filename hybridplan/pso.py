@@ -1,0 +1,227 @@
+"""Particle swarm optimisation over a box, batch-first.
+
+Global-best PSO with inertia damping (the seed's settings, as in the Yarpiz implementation), and
+Liang & Suganthan's dynamic multi-swarm PSO (DMS-PSO, 2005) as the comparison variant. The
+objective takes the whole swarm at once: ``fun(x)`` with ``x`` of shape ``(n_particles, dim)``
+returns ``(n_particles,)``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .errors import OptionsError
+from .validation import check_float, check_int
+
+__all__ = ["PSOOptions", "PSOOutcome", "pso", "PSO_VARIANTS"]
+
+PSO_VARIANTS = ("gbest", "dms")
+
+
+@dataclass(frozen=True)
+class PSOOptions:
+    """Settings of the swarm (defaults: the seed paper's).
+
+    Attributes
+    ----------
+    n_particles : int, default 50
+    max_iter : int, default 100
+    inertia : float, default 1.0
+        Inertia weight ``w`` of the first iteration.
+    inertia_damping : float, default 0.98
+        ``w`` is multiplied by this after every iteration.
+    c1, c2 : float, default 1.5
+        Personal and social (global or sub-swarm) acceleration coefficients.
+    velocity_clamp : float, default 0.1
+        Largest velocity per coordinate, as a fraction of the box's width (Yarpiz: 0.1).
+    target_cost : float or None, default None
+        Stop once the best cost is at or below this.
+    stall_iterations : int or None, default None
+        Stop after this many iterations without improvement of the best cost (the seed's step 7).
+    variant : {"gbest", "dms"}, default "gbest"
+        ``"dms"``: dynamic multi-swarm PSO — sub-swarms of ``dms_swarm_size`` particles follow their
+        own best, are regrouped at random every ``dms_regroup_period`` iterations, and the last
+        ``dms_global_fraction`` of the iterations run as one global-best swarm.
+    dms_swarm_size : int, default 3
+    dms_regroup_period : int, default 5
+    dms_global_fraction : float, default 0.1
+    """
+
+    n_particles: int = 50
+    max_iter: int = 100
+    inertia: float = 1.0
+    inertia_damping: float = 0.98
+    c1: float = 1.5
+    c2: float = 1.5
+    velocity_clamp: float = 0.1
+    target_cost: float | None = None
+    stall_iterations: int | None = None
+    variant: str = "gbest"
+    dms_swarm_size: int = 3
+    dms_regroup_period: int = 5
+    dms_global_fraction: float = 0.1
+
+    def __post_init__(self):
+        check_int(self.n_particles, "pso.n_particles", 1)
+        check_int(self.max_iter, "pso.max_iter", 1)
+        check_float(self.inertia, "pso.inertia", 0.0)
+        check_float(self.inertia_damping, "pso.inertia_damping", 0.0, 1.0, open_low=True)
+        check_float(self.c1, "pso.c1", 0.0)
+        check_float(self.c2, "pso.c2", 0.0)
+        check_float(self.velocity_clamp, "pso.velocity_clamp", 0.0, open_low=True)
+        if self.target_cost is not None:
+            check_float(self.target_cost, "pso.target_cost")
+        if self.stall_iterations is not None:
+            check_int(self.stall_iterations, "pso.stall_iterations", 1)
+        if self.variant not in PSO_VARIANTS:
+            raise OptionsError("pso.variant", f"one of {PSO_VARIANTS}", self.variant)
+        check_int(self.dms_swarm_size, "pso.dms_swarm_size", 1)
+        check_int(self.dms_regroup_period, "pso.dms_regroup_period", 1)
+        check_float(self.dms_global_fraction, "pso.dms_global_fraction", 0.0, 1.0)
+
+
+@dataclass
+class PSOOutcome:
+    """What a swarm found.
+
+    Attributes
+    ----------
+    x : ndarray (dim,)
+        Best position.
+    fun : float
+        Its cost.
+    nit : int
+        Iterations run.
+    nfev : int
+        Objective evaluations (particles x evaluations of the swarm).
+    personal_best_x : ndarray (n_particles, dim)
+    personal_best_f : ndarray (n_particles,)
+    best_cost_history : list of float
+        Best cost after every iteration.
+    stop_reason : str
+        ``"max_iter"``, ``"target_cost"``, ``"stall"``, ``"time_limit"`` or ``"callback"``.
+    """
+
+    x: np.ndarray
+    fun: float
+    nit: int
+    nfev: int
+    personal_best_x: np.ndarray
+    personal_best_f: np.ndarray
+    best_cost_history: list[float] = field(default_factory=list)
+    stop_reason: str = "max_iter"
+
+
+def pso(
+    fun: Callable[[np.ndarray], np.ndarray],
+    lower: np.ndarray,
+    upper: np.ndarray,
+    options: PSOOptions = PSOOptions(),
+    *,
+    rng: np.random.Generator,
+    deadline: float | None = None,
+    callback: Callable[[int, float], object] | None = None,
+) -> PSOOutcome:
+    """Minimise ``fun`` over the box ``[lower, upper]``.
+
+    Parameters
+    ----------
+    fun : callable
+        Batch objective: ``(n_particles, dim) -> (n_particles,)``.
+    lower, upper : ndarray (dim,)
+        Box; positions are kept inside it (a particle leaving it is put back on the face and its
+        velocity along that axis is reversed, Yarpiz's "velocity mirror effect").
+    options : PSOOptions
+    rng : numpy.random.Generator
+        The only source of randomness.
+    deadline : float, optional
+        ``time.perf_counter()`` value after which the swarm stops.
+    callback : callable, optional
+        ``callback(iteration, best_cost)`` after every iteration; a true return value stops.
+    """
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    n, dim = options.n_particles, lower.size
+    vmax = options.velocity_clamp * (upper - lower)
+
+    x = rng.uniform(lower, upper, size=(n, dim))
+    v = np.zeros((n, dim))
+    f = np.asarray(fun(x), dtype=float)
+    nfev = n
+    pbest_x, pbest_f = x.copy(), f.copy()
+    g = int(np.argmin(pbest_f))
+    gbest_x, gbest_f = pbest_x[g].copy(), float(pbest_f[g])
+    history: list[float] = []
+
+    dms = options.variant == "dms"
+    global_from = options.max_iter - int(round(options.dms_global_fraction * options.max_iter)) if dms else 0
+    groups = _regroup(rng, n, options.dms_swarm_size) if dms else None
+
+    w = options.inertia
+    stall = 0
+    reason = "max_iter"
+    it = 0
+    for it in range(1, options.max_iter + 1):
+        if dms and it <= global_from:
+            if (it - 1) % options.dms_regroup_period == 0 and it > 1:
+                groups = _regroup(rng, n, options.dms_swarm_size)
+            social = _group_best(pbest_x, pbest_f, groups)
+        else:
+            social = gbest_x
+        r1 = rng.random((n, dim))
+        r2 = rng.random((n, dim))
+        v = w * v + options.c1 * r1 * (pbest_x - x) + options.c2 * r2 * (social - x)
+        np.clip(v, -vmax, vmax, out=v)
+        x = x + v
+        outside = (x < lower) | (x > upper)
+        v[outside] = -v[outside]
+        np.clip(x, lower, upper, out=x)
+
+        f = np.asarray(fun(x), dtype=float)
+        nfev += n
+        better = f < pbest_f
+        pbest_x[better] = x[better]
+        pbest_f[better] = f[better]
+        g = int(np.argmin(pbest_f))
+        if pbest_f[g] < gbest_f:
+            stall = 0 if pbest_f[g] < gbest_f - 1e-12 * max(1.0, abs(gbest_f)) else stall + 1
+            gbest_x, gbest_f = pbest_x[g].copy(), float(pbest_f[g])
+        else:
+            stall += 1
+        history.append(gbest_f)
+        w *= options.inertia_damping
+
+        if callback is not None and callback(it, gbest_f):
+            reason = "callback"
+            break
+        if options.target_cost is not None and gbest_f <= options.target_cost:
+            reason = "target_cost"
+            break
+        if options.stall_iterations is not None and stall >= options.stall_iterations:
+            reason = "stall"
+            break
+        if deadline is not None and time.perf_counter() >= deadline:
+            reason = "time_limit"
+            break
+    return PSOOutcome(gbest_x, gbest_f, it, nfev, pbest_x, pbest_f, history, reason)
+
+
+def _regroup(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
+    """Random partition of the particles into sub-swarms: group index per particle."""
+    return rng.permutation(n) // size
+
+
+def _group_best(pbest_x: np.ndarray, pbest_f: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Each particle's sub-swarm best position, shape ``(n, dim)``."""
+    n_groups = int(groups.max()) + 1
+    best = np.full(n_groups, np.inf)
+    np.minimum.at(best, groups, pbest_f)
+    is_best = pbest_f == best[groups]
+    leader = np.empty(n_groups, dtype=int)
+    idx = np.nonzero(is_best)[0]
+    leader[groups[idx[::-1]]] = idx[::-1]  # first best particle of each group
+    return pbest_x[leader[groups]]

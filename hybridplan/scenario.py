@@ -1,0 +1,191 @@
+"""`Scenario`: one planning problem, and its validation against the rules of ``formats.md``.
+
+A scenario is checked when it is made, whichever way it is made (from a file, a dict or the
+constructor): a rule that is broken raises :class:`~hybridplan.errors.ScenarioError` naming the key,
+what was expected and what was found. Nothing is planned for an invalid scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import ScenarioError
+from .world import Circle, Polygon, World
+
+__all__ = ["Scenario"]
+
+
+def _number(value: Any, key: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ScenarioError(key, "a number", value)
+    x = float(value)
+    if not math.isfinite(x):
+        raise ScenarioError(key, "a finite number", value)
+    if positive and x <= 0:
+        raise ScenarioError(key, "a number > 0", value)
+    if nonnegative and x < 0:
+        raise ScenarioError(key, "a number >= 0", value)
+    return x
+
+
+def _point(value: Any, key: str) -> tuple[float, float]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ScenarioError(key, "a point [x, y]", value)
+    return (_number(value[0], f"{key}[0]"), _number(value[1], f"{key}[1]"))
+
+
+def _bounds(value: Any) -> tuple[float, float, float, float]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 4:
+        raise ScenarioError("bounds", "[xmin, ymin, xmax, ymax]", value)
+    b = tuple(_number(v, f"bounds[{i}]") for i, v in enumerate(value))
+    if not (b[0] < b[2]):
+        raise ScenarioError("bounds", "xmin < xmax", value)
+    if not (b[1] < b[3]):
+        raise ScenarioError("bounds", "ymin < ymax", value)
+    return b  # type: ignore[return-value]
+
+
+def _obstacle(spec: Any, key: str, base_dir: Path | None):
+    if isinstance(spec, (Circle, Polygon)):
+        spec = spec.to_dict()
+    if not isinstance(spec, Mapping):
+        raise ScenarioError(key, "an object with a 'type'", spec)
+    kind = spec.get("type")
+    if kind == "circle":
+        for k in ("center", "radius"):
+            if k not in spec:
+                raise ScenarioError(f"{key}.{k}", "a value (required for a circle)", None, detail="missing key")
+        return Circle(_point(spec["center"], f"{key}.center"), _number(spec["radius"], f"{key}.radius", positive=True))
+    if kind == "polygon":
+        if "vertices" not in spec:
+            raise ScenarioError(f"{key}.vertices", "a list of [x, y] (required for a polygon)", None, detail="missing key")
+        raw = spec["vertices"]
+        if isinstance(raw, (str, bytes)) or not hasattr(raw, "__len__") or len(raw) < 3:
+            raise ScenarioError(f"{key}.vertices", "3 or more [x, y] points", raw)
+        verts = tuple(_point(v, f"{key}.vertices[{i}]") for i, v in enumerate(raw))
+        if verts[0] == verts[-1]:
+            raise ScenarioError(f"{key}.vertices", "an open ring (the last vertex must not repeat the first)", raw)
+        if len(set(verts)) != len(verts):
+            raise ScenarioError(f"{key}.vertices", "distinct vertices", raw, detail="a vertex is repeated")
+        poly = Polygon(verts)
+        span = float(np.ptp(np.asarray(verts), axis=0).max())
+        if poly.area <= 1e-12 * span * span:
+            raise ScenarioError(f"{key}.vertices", "a polygon with non-zero area", raw, detail="degenerate polygon")
+        if not poly.is_simple():
+            raise ScenarioError(f"{key}.vertices", "a simple polygon", raw, detail="edges intersect")
+        return poly
+    if kind == "occupancy_grid":
+        raise ScenarioError(f"{key}.type", "'circle' or 'polygon' (occupancy grids are not supported yet)", kind)
+    raise ScenarioError(f"{key}.type", "'circle', 'polygon' or 'occupancy_grid'", kind)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A planning problem: the world, the query and the path's requirements.
+
+    Parameters
+    ----------
+    name : str
+        Identifier used in results and reports.
+    world : World
+        Bounds and obstacles.
+    start, goal : tuple of float
+        ``(x, y)`` of the path's ends, inside the bounds and at least ``clearance`` from every obstacle.
+    clearance : float, default 0
+        Distance every point of the path must keep from every obstacle surface, metres.
+    max_curvature : float or None, default None
+        Upper bound on the path's curvature, 1/m; ``None`` means unbounded.
+    """
+
+    name: str
+    world: World
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    clearance: float = 0.0
+    max_curvature: float | None = None
+    source: Path | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ScenarioError("name", "a non-empty string", self.name)
+        if not isinstance(self.world, World):
+            raise ScenarioError("world", "a World", self.world)
+        object.__setattr__(self, "start", _point(self.start, "start"))
+        object.__setattr__(self, "goal", _point(self.goal, "goal"))
+        object.__setattr__(self, "clearance", _number(self.clearance, "clearance", nonnegative=True))
+        if self.max_curvature is not None:
+            object.__setattr__(self, "max_curvature", _number(self.max_curvature, "max_curvature", positive=True))
+        for key, p in (("start", self.start), ("goal", self.goal)):
+            if float(self.world.bounds_margin(np.asarray(p))) < 0:
+                raise ScenarioError(key, f"a point inside bounds {list(self.world.bounds)}", list(p))
+            if self.world.obstacles:
+                d = self.world.signed_distances(np.asarray(p))
+                k = int(np.argmin(d))
+                if d[k] < self.clearance:
+                    raise ScenarioError(
+                        key,
+                        f"a point at least clearance={self.clearance:g} from every obstacle",
+                        list(p),
+                        detail=f"it is {d[k]:.6g} from obstacles[{k}]",
+                    )
+        if self.start == self.goal:
+            raise ScenarioError("goal", "a point different from start", list(self.goal))
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], base_dir: str | Path | None = None) -> "Scenario":
+        """Build and validate a scenario from the JSON object of ``formats.md``.
+
+        Parameters
+        ----------
+        data : mapping
+            The parsed scenario JSON.
+        base_dir : path, optional
+            Folder that relative map paths are resolved against (the scenario file's folder).
+        """
+        if not isinstance(data, Mapping):
+            raise ScenarioError("scenario", "a JSON object", data)
+        for key in ("name", "bounds", "start", "goal", "obstacles"):
+            if key not in data:
+                raise ScenarioError(key, "a value (required key)", None, detail="missing key")
+        base = Path(base_dir) if base_dir is not None else None
+        obstacles_raw = data["obstacles"]
+        if not isinstance(obstacles_raw, (list, tuple)):
+            raise ScenarioError("obstacles", "a list", obstacles_raw)
+        bounds = _bounds(data["bounds"])
+        obstacles = tuple(_obstacle(o, f"obstacles[{i}]", base) for i, o in enumerate(obstacles_raw))
+        clearance = data.get("clearance", 0.0)
+        if clearance is None:
+            clearance = 0.0
+        return cls(
+            name=data["name"],
+            world=World(bounds, obstacles),
+            start=data["start"],
+            goal=data["goal"],
+            clearance=clearance,
+            max_curvature=data.get("max_curvature"),
+            source=(base / "scenario.json") if base is not None else None,
+        )
+
+    def to_dict(self) -> dict:
+        """The scenario as the JSON object of ``formats.md``."""
+        return {
+            "name": self.name,
+            "bounds": [float(v) for v in self.world.bounds],
+            "start": [float(v) for v in self.start],
+            "goal": [float(v) for v in self.goal],
+            "obstacles": self.world.to_dicts(),
+            "clearance": float(self.clearance),
+            "max_curvature": None if self.max_curvature is None else float(self.max_curvature),
+        }
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with some fields changed (validated again)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)

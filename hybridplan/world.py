@@ -1,0 +1,336 @@
+"""The planning world: rectangular bounds and circular and polygonal obstacles.
+
+All geometry is vectorised: functions take points of shape ``(..., 2)`` (coordinate axis last) and
+return arrays of shape ``(...)`` or ``(..., n_obstacles)``. Distances are *signed*: positive outside an
+obstacle, zero on its surface, negative inside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Union
+
+import numpy as np
+
+__all__ = [
+    "Circle",
+    "Polygon",
+    "Obstacle",
+    "World",
+    "point_segment_distance",
+    "segments_intersect",
+]
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distance from points ``p`` to segments ``[a, b]`` (all broadcast, shape ``(..., 2)``)."""
+    ab = b - a
+    ap = p - a
+    denom = np.einsum("...i,...i->...", ab, ab)
+    t = np.einsum("...i,...i->...", ap, ab) / np.where(denom > 0, denom, 1.0)
+    t = np.clip(t, 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.linalg.norm(p - closest, axis=-1)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Whether closed segments ``[a, b]`` and ``[c, d]`` meet (broadcast over leading axes)."""
+    d1 = _cross(b - a, c - a)
+    d2 = _cross(b - a, d - a)
+    d3 = _cross(d - c, a - c)
+    d4 = _cross(d - c, b - c)
+    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+
+    def on_segment(p, q, r, orient):
+        # r collinear with p-q and inside its bounding box
+        return (orient == 0) & (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0]) & (
+            r[..., 0] <= np.maximum(p[..., 0], q[..., 0])
+        ) & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1]) & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
+
+    touch = on_segment(a, b, c, d1) | on_segment(a, b, d, d2) | on_segment(c, d, a, d3) | on_segment(c, d, b, d4)
+    return proper | touch
+
+
+def _segment_segment_distance(a, b, c, d):
+    """Distance between segments [a, b] and [c, d] (broadcast); zero when they meet."""
+    dist = np.minimum(
+        np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
+        np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
+    )
+    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A disk obstacle.
+
+    Parameters
+    ----------
+    center : tuple of float
+        ``(x, y)`` of the centre, metres.
+    radius : float
+        Radius in metres, > 0.
+    """
+
+    center: tuple[float, float]
+    radius: float
+
+    @property
+    def depth(self) -> float:
+        """Largest distance from the surface to an interior point (the radius)."""
+        return float(self.radius)
+
+    def signed_distance(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance from ``points`` ``(..., 2)`` to the circle, shape ``(...)``."""
+        points = np.asarray(points, dtype=float)
+        return np.linalg.norm(points - np.asarray(self.center), axis=-1) - self.radius
+
+    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``."""
+        c = np.asarray(self.center)
+        return point_segment_distance(c, np.asarray(a, float), np.asarray(b, float)) - self.radius
+
+    def to_dict(self) -> dict:
+        return {"type": "circle", "center": [float(v) for v in self.center], "radius": float(self.radius)}
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A simple polygon obstacle (convex or not), vertices in either orientation, not closed.
+
+    Parameters
+    ----------
+    vertices : tuple of (x, y)
+        Three or more vertices; the last is not a repeat of the first.
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+
+    @cached_property
+    def _v(self) -> np.ndarray:
+        return np.asarray(self.vertices, dtype=float)
+
+    @cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        v = self._v
+        return v, np.roll(v, -1, axis=0)
+
+    @cached_property
+    def area(self) -> float:
+        """Unsigned area (shoelace formula)."""
+        a, b = self._edges
+        return 0.5 * abs(float(np.sum(_cross(a, b))))
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Even-odd point-in-polygon test for ``points`` ``(..., 2)``."""
+        p = np.asarray(points, dtype=float)[..., None, :]
+        a, b = self._edges
+        ay, by = a[:, 1], b[:, 1]
+        straddles = (ay > p[..., 1]) != (by > p[..., 1])
+        dy = np.where(by != ay, by - ay, 1.0)
+        x_cross = a[:, 0] + (p[..., 1] - ay) * (b[:, 0] - a[:, 0]) / dy
+        crossings = straddles & (p[..., 0] < x_cross)
+        return (np.count_nonzero(crossings, axis=-1) % 2) == 1
+
+    def boundary_distance(self, points: np.ndarray) -> np.ndarray:
+        """Unsigned distance from ``points`` ``(..., 2)`` to the polygon's boundary."""
+        p = np.asarray(points, dtype=float)[..., None, :]
+        a, b = self._edges
+        return np.min(point_segment_distance(p, a, b), axis=-1)
+
+    def signed_distance(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance from ``points`` ``(..., 2)`` to the polygon (negative inside), shape ``(...)``."""
+        d = self.boundary_distance(points)
+        return np.where(self.contains(points), -d, d)
+
+    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``.
+
+        Where a segment enters the polygon the value is negative: the deepest of 33 evenly spaced
+        points along it (a lower bound on the depth is not needed; the sign is exact).
+        """
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        va, vb = self._edges
+        ea, eb = a[..., None, :], b[..., None, :]
+        dist = np.min(_segment_segment_distance(ea, eb, va, vb), axis=-1)
+        meets = dist <= 0.0
+        inside = self.contains(a) | self.contains(b)
+        bad = meets | inside
+        if np.any(bad):
+            t = np.linspace(0.0, 1.0, 33)
+            samples = a[bad][:, None, :] + t[:, None] * (b[bad] - a[bad])[:, None, :]
+            depth = np.min(self.signed_distance(samples), axis=-1)
+            dist = np.array(dist, dtype=float)
+            dist[bad] = np.minimum(depth, -np.finfo(float).tiny)
+        return dist
+
+    @cached_property
+    def depth(self) -> float:
+        """Largest distance from the boundary to an interior point (the inradius).
+
+        Used to normalise penetration in the seed cost, as a circle's radius is. Found by a grid
+        search over the bounding box followed by a local Nelder-Mead polish; exact for the polygons
+        of everyday maps to about 1e-6 of their size.
+        """
+        from scipy.optimize import minimize
+
+        v = self._v
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        n = 48
+        xs = np.linspace(lo[0], hi[0], n)
+        ys = np.linspace(lo[1], hi[1], n)
+        grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+        sd = self.signed_distance(grid)
+        best = grid[np.argmin(sd)]
+        res = minimize(lambda x: float(self.signed_distance(x)), best, method="Nelder-Mead",
+                       options={"xatol": 1e-9 * float(np.max(hi - lo)), "fatol": 1e-12})
+        return float(max(-res.fun, -sd.min(), 0.0))
+
+    def is_simple(self) -> bool:
+        """Whether no two non-adjacent edges meet and no adjacent edges overlap."""
+        a, b = self._edges
+        n = len(a)
+        i, j = np.triu_indices(n, k=1)
+        adjacent = (j == i + 1) | ((i == 0) & (j == n - 1))
+        meet = segments_intersect(a[i], b[i], a[j], b[j])
+        if np.any(meet & ~adjacent):
+            return False
+        # adjacent edges may only share their common vertex: reject folds back along an edge
+        e1 = b - a
+        e2 = np.roll(e1, -1, axis=0)
+        collinear = np.abs(_cross(e1, e2)) <= 1e-14 * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+        backwards = np.einsum("ij,ij->i", e1, e2) < 0
+        return not np.any(collinear & backwards)
+
+    def to_dict(self) -> dict:
+        return {"type": "polygon", "vertices": [[float(x), float(y)] for x, y in self.vertices]}
+
+
+Obstacle = Union[Circle, Polygon]
+
+
+@dataclass(frozen=True)
+class World:
+    """Bounds and obstacles.
+
+    Parameters
+    ----------
+    bounds : tuple of float
+        ``(xmin, ymin, xmax, ymax)``; the whole path must stay inside.
+    obstacles : tuple of Obstacle
+        Circles and polygons, in file order.
+    """
+
+    bounds: tuple[float, float, float, float]
+    obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
+
+    @cached_property
+    def circles(self) -> np.ndarray:
+        """``(n_circles, 3)`` array of ``x, y, r`` for the circle obstacles, in file order."""
+        rows = [(o.center[0], o.center[1], o.radius) for o in self.obstacles if isinstance(o, Circle)]
+        return np.asarray(rows, dtype=float).reshape(-1, 3)
+
+    @cached_property
+    def polygons(self) -> tuple[Polygon, ...]:
+        """The polygon obstacles, in file order."""
+        return tuple(o for o in self.obstacles if isinstance(o, Polygon))
+
+    @cached_property
+    def _circle_columns(self) -> np.ndarray:
+        return np.array([k for k, o in enumerate(self.obstacles) if isinstance(o, Circle)], dtype=int)
+
+    @cached_property
+    def _polygon_columns(self) -> np.ndarray:
+        return np.array([k for k, o in enumerate(self.obstacles) if isinstance(o, Polygon)], dtype=int)
+
+    @cached_property
+    def depths(self) -> np.ndarray:
+        """``(n_obstacles,)`` depth of each obstacle (radius for circles, inradius for polygons)."""
+        return np.array([o.depth for o in self.obstacles], dtype=float)
+
+    @property
+    def size(self) -> float:
+        """Length of the bounds' diagonal."""
+        x0, y0, x1, y1 = self.bounds
+        return float(np.hypot(x1 - x0, y1 - y0))
+
+    @cached_property
+    def _all_circles(self) -> bool:
+        return len(self._circle_columns) == len(self.obstacles)
+
+    def _circle_distances(self, points: np.ndarray) -> np.ndarray:
+        # obstacle-major layout keeps numpy's inner loops long; the result is a transposed view
+        c = self.circles
+        flat = points.reshape(-1, 2)
+        dx = flat[:, 0] - c[:, 0, None]
+        dy = flat[:, 1] - c[:, 1, None]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        np.sqrt(dx, out=dx)
+        dx -= c[:, 2, None]
+        return dx.T.reshape(points.shape[:-1] + (len(c),))
+
+    def signed_distances(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of ``points`` ``(..., 2)`` to every obstacle, shape ``(..., n_obstacles)``."""
+        points = np.asarray(points, dtype=float)
+        if self._all_circles:
+            return self._circle_distances(points)
+        out = np.empty(points.shape[:-1] + (len(self.obstacles),))
+        if len(self._circle_columns):
+            out[..., self._circle_columns] = self._circle_distances(points)
+        for col, poly in zip(self._polygon_columns, self.polygons):
+            out[..., col] = poly.signed_distance(points)
+        return out
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """Signed distance of ``points`` ``(..., 2)`` to the nearest obstacle surface, shape ``(...)``.
+
+        ``inf`` where the world has no obstacles.
+        """
+        points = np.asarray(points, dtype=float)
+        if not self.obstacles:
+            return np.full(points.shape[:-1], np.inf)
+        return np.min(self.signed_distances(points), axis=-1)
+
+    def bounds_margin(self, points: np.ndarray) -> np.ndarray:
+        """Distance of ``points`` ``(..., 2)`` to the nearest side of the bounds (negative outside)."""
+        points = np.asarray(points, dtype=float)
+        x0, y0, x1, y1 = self.bounds
+        return np.minimum(
+            np.minimum(points[..., 0] - x0, x1 - points[..., 0]),
+            np.minimum(points[..., 1] - y0, y1 - points[..., 1]),
+        )
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Exact minimum signed distance from segments ``[a, b]`` ``(..., 2)`` to any obstacle.
+
+        ``inf`` where the world has no obstacles.
+        """
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
+        out = np.full(shape, np.inf)
+        if len(self.circles):
+            c = self.circles
+            d = point_segment_distance(c[:, :2], a[..., None, :], b[..., None, :]) - c[:, 2]
+            out = np.minimum(out, d.min(axis=-1))
+        for poly in self.polygons:
+            out = np.minimum(out, poly.segment_distance(a, b))
+        return out
+
+    def polyline_clearance(self, path: np.ndarray) -> float:
+        """Exact minimum signed distance from a polyline ``(n, 2)`` to any obstacle."""
+        path = np.asarray(path, dtype=float)
+        if len(path) == 1:
+            return float(self.clearance(path).min())
+        return float(np.min(self.segment_clearance(path[:-1], path[1:])))
+
+    def to_dicts(self) -> list[dict]:
+        return [o.to_dict() for o in self.obstacles]
