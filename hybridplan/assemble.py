@@ -41,6 +41,15 @@ def dense_path(curve: BSplineCurve, scenario: Scenario) -> tuple[np.ndarray, Cer
         n = min(2 * n, _MAX_CURVE_SAMPLES)
 
 
+def _check_ends(cert: Certificate, ends: np.ndarray, scenario: Scenario) -> Certificate:
+    """A path that does not run from start to goal is not a solution, however safe it is."""
+    tol = 1e-9 * max(scenario.world.size, float(np.max(np.abs(scenario.world.bounds))))
+    gap = float(np.max(np.linalg.norm(ends - np.asarray([scenario.start, scenario.goal]), axis=1)))
+    if cert.feasible and not gap <= tol:
+        return dataclasses.replace(cert, feasible=False, message=f"the path does not join start and goal (off by {gap:.3g})")
+    return cert
+
+
 def _combine(curve_cert: Certificate, poly_cert: Certificate) -> Certificate:
     if curve_cert.feasible and not poly_cert.feasible:
         return dataclasses.replace(
@@ -86,11 +95,13 @@ def finish(
     if curve is not None:
         curve_cert = certify_curve(curve, scenario.world, scenario.clearance, scenario.max_curvature)
         poly, poly_cert = dense_path(curve, scenario)
-        cert = _combine(curve_cert, poly_cert)
+        lo, hi = curve.domain
+        cert = _check_ends(_combine(curve_cert, poly_cert), curve(np.array([lo, hi])), scenario)
         length = curve.length
     elif path is not None and len(path) >= 2:
         poly = np.asarray(path, dtype=float)
         cert = certify_polyline(poly, scenario.world, scenario.clearance, scenario.max_curvature)
+        cert = _check_ends(cert, poly[[0, -1]], scenario)
         length = polyline_length(poly)
     else:
         poly = np.zeros((0, 2))

@@ -1,0 +1,1 @@
+"""Baseline planners for comparison: the OMPL sampling-based planners (:mod:`hybridplan.baselines.ompl`)."""

@@ -1,0 +1,72 @@
+"""Method ``graph``: the exact oracle's own path (tangent segments and arcs) returned as a plan.
+
+A C1 reference: exact length, but its curvature jumps between 0 on segments and 1/r on arcs. The
+oracle's segments are tangent to the grown obstacles, i.e. they touch the clearance boundary; the
+plan is computed with the clearance grown by a hair (``margin``, default 1e-9 of the world's scale)
+so that the exact polyline certificate, which is strict, can accept it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from .assemble import finish
+from .errors import ScenarioError
+from .registry import register_method
+from .result import PlanResult, Status
+from .scenario import Scenario
+from .validation import check_float
+
+__all__ = ["GraphOptions", "run_graph"]
+
+
+@dataclass(frozen=True)
+class GraphOptions:
+    """Options of method ``graph``.
+
+    Attributes
+    ----------
+    max_angle_step : float, default 0.02
+        Largest angle, radians, that one polyline chord spans on an arc (arcs are sampled with
+        circumscribed chords, so the polyline stays outside the grown obstacles).
+    margin : float or None, default None
+        Extra clearance, metres; ``None`` means 1e-9 of the world's scale.
+    """
+
+    max_angle_step: float = 0.02
+    margin: float | None = None
+
+    def __post_init__(self):
+        check_float(self.max_angle_step, "max_angle_step", 0.0, 0.5, open_low=True)
+        if self.margin is not None:
+            check_float(self.margin, "margin", 0.0)
+
+
+_STATUS = {"unreachable": Status.INFEASIBLE, "start_blocked": Status.INVALID_QUERY, "goal_blocked": Status.INVALID_QUERY}
+
+
+@register_method("graph", GraphOptions, randomised=False,
+                 description="the exact shortest path (tangent graph of grown obstacles): segments and arcs")
+def run_graph(scenario: Scenario, options: GraphOptions, *, seed=None, time_limit=None, callback=None) -> PlanResult:
+    """Plan with the exact oracle (see :mod:`hybridplan.oracle`)."""
+    from .oracle import sample, shortest_path, supports
+
+    if not supports(scenario):
+        return finish(scenario, "graph", status=Status.FAILED, options=options,
+                      message="the exact oracle supports circle and polygon obstacles only")
+    t0 = time.perf_counter()
+    x0, y0, x1, y1 = scenario.world.bounds
+    margin = options.margin if options.margin is not None else 1e-9 * max(scenario.world.size, abs(x0), abs(y0), abs(x1), abs(y1))
+    try:
+        grown = scenario.replace(clearance=scenario.clearance + margin)
+    except ScenarioError:  # start or goal sits within the hair of the clearance boundary
+        grown = scenario
+    res = shortest_path(grown, max_angle_step=options.max_angle_step)
+    seconds = time.perf_counter() - t0
+    if not res.solved:
+        return finish(scenario, "graph", status=_STATUS.get(res.status, Status.FAILED), message=res.message,
+                      timings={"graph": seconds}, options=options)
+    path = sample(res, options.max_angle_step, scenario=grown)
+    return finish(scenario, "graph", path=path, message=res.message, timings={"graph": seconds}, options=options,
+                  metrics={"exact_length": res.length, "graph_nodes": res.n_nodes, "graph_edges": res.n_edges})

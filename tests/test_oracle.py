@@ -1,0 +1,410 @@
+"""Tests of the exact shortest-path oracle (`hybridplan.oracle`).
+
+Closed forms where a hand formula exists; elsewhere an independent approximate method written here:
+the exact visibility graph of *polygonised* obstacles. Inscribed polygons (smaller obstacles) give a
+lower bound on the true length and circumscribed polygons (larger obstacles) an upper bound, so the
+oracle must lie between the two.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import ConvexHull
+
+from hybridplan.errors import ScenarioError
+from hybridplan.oracle import OracleResult, pieces_length, sample, shortest_path, supports
+from hybridplan.scenario import Scenario
+from hybridplan.world import Circle, Polygon, World
+
+BIG = (-50.0, -50.0, 50.0, 50.0)
+
+
+def polyline_length(path):
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+
+
+def check_path(sc: Scenario, res: OracleResult, rel=2e-4):
+    """The dense polyline is feasible, joins start to goal, and is just longer than the exact length."""
+    assert res.status == "solved"
+    p = res.path
+    assert p.ndim == 2 and p.shape[1] == 2 and len(p) >= 2
+    np.testing.assert_allclose(p[0], sc.start, atol=1e-12)
+    np.testing.assert_allclose(p[-1], sc.goal, atol=1e-12)
+    assert np.all(sc.world.bounds_margin(p) >= -1e-9)
+    if sc.world.obstacles:
+        assert sc.world.polyline_clearance(p) >= sc.clearance - 1e-9
+    pl = polyline_length(p)
+    assert pl >= res.length - 1e-9
+    assert pl <= res.length * (1 + rel) + 1e-9
+    assert math.isclose(pieces_length(res.pieces), res.length, rel_tol=1e-12)
+    # the pieces join up
+    ends = []
+    for pc in res.pieces:
+        if pc[0] == "line":
+            ends.append((np.asarray(pc[1]), np.asarray(pc[2])))
+        else:
+            _, c, r, t0, t1 = pc
+            ends.append((np.add(c, r * np.array([math.cos(t0), math.sin(t0)])),
+                         np.add(c, r * np.array([math.cos(t1), math.sin(t1)]))))
+    np.testing.assert_allclose(ends[0][0], sc.start, atol=1e-9)
+    np.testing.assert_allclose(ends[-1][1], sc.goal, atol=1e-9)
+    for (_, q), (p2, _) in zip(ends[:-1], ends[1:]):
+        np.testing.assert_allclose(q, p2, atol=1e-9)
+
+
+# ------------------------------------------------------------------------------------------------
+# the independent method: visibility graph of polygonised obstacles
+# ------------------------------------------------------------------------------------------------
+def _ccw(v):
+    v = np.asarray(v, float)
+    a = np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    return v if a > 0 else v[::-1].copy()
+
+
+def polygonised_obstacles(sc: Scenario, n_sides: int, outer: bool):
+    """Obstacles grown by the clearance as polygons: inscribed (``outer=False``) or circumscribed."""
+    c = sc.clearance
+    f = 1.0 / math.cos(math.pi / n_sides) if outer else 1.0
+    ang = 0.1234 + 2 * math.pi * np.arange(n_sides) / n_sides
+    ring = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    out = []
+    for o in sc.world.obstacles:
+        if isinstance(o, Circle):
+            out.append(np.asarray(o.center) + (o.radius + c) * f * ring)
+        elif c == 0:
+            out.append(_ccw(o.vertices))
+        else:  # convex polygons only: the Minkowski sum is the hull of the grown vertices
+            pts = (np.asarray(o.vertices)[:, None, :] + c * f * ring[None]).reshape(-1, 2)
+            out.append(pts[ConvexHull(pts).vertices])
+    return [_ccw(p) for p in out]
+
+
+def _inside(polys, pts):
+    """Even-odd point-in-polygon for every polygon; True where a point is strictly inside one."""
+    res = np.zeros(len(pts), bool)
+    for v in polys:
+        w = np.roll(v, -1, axis=0)
+        p = pts[:, None, :]
+        straddle = (v[:, 1] > p[..., 1]) != (w[:, 1] > p[..., 1])
+        dy = np.where(w[:, 1] != v[:, 1], w[:, 1] - v[:, 1], 1.0)
+        xc = v[:, 0] + (p[..., 1] - v[:, 1]) * (w[:, 0] - v[:, 0]) / dy
+        res |= (np.count_nonzero(straddle & (p[..., 0] < xc), axis=1) % 2) == 1
+    return res
+
+
+def visibility_length(sc: Scenario, polys) -> float:
+    """Exact shortest path among polygons inside the bounds (visibility graph over vertices)."""
+    delta = 1e-9 * sc.world.size
+    nodes, prev, nxt = [np.asarray(sc.start, float), np.asarray(sc.goal, float)], [], []
+    raw = [np.asarray(sc.start, float), np.asarray(sc.goal, float)]
+    for v in polys:
+        e = np.roll(v, -1, axis=0) - v
+        n = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1)[:, None]
+        bis = n + np.roll(n, 1, axis=0)
+        bis /= np.linalg.norm(bis, axis=1)[:, None]
+        nodes.append(v + delta * bis)  # pushed just outside, so nothing touches exactly
+        raw.append(v)
+        prev.append(np.roll(v, 1, axis=0))
+        nxt.append(np.roll(v, -1, axis=0))
+    X = np.vstack([np.atleast_2d(a) for a in nodes])
+    V0 = np.vstack([np.atleast_2d(a) for a in raw])
+    PR = np.vstack([np.full((2, 2), np.nan)] + prev)
+    NX = np.vstack([np.full((2, 2), np.nan)] + nxt)
+    x0, y0, x1, y1 = sc.world.bounds
+    ok = ~_inside(polys, X) & (X[:, 0] >= x0) & (X[:, 0] <= x1) & (X[:, 1] >= y0) & (X[:, 1] <= y1)
+    ok[:2] = True
+    idx = np.nonzero(ok)[0]
+    I, J = np.triu_indices(len(idx), k=1)
+    I, J = idx[I], idx[J]
+
+    def tangent(a, b):
+        # a path can only bend at a vertex when the line keeps both neighbours on one side
+        d = V0[b] - V0[a]
+        s1 = d[:, 0] * (PR[a, 1] - V0[a, 1]) - d[:, 1] * (PR[a, 0] - V0[a, 0])
+        s2 = d[:, 0] * (NX[a, 1] - V0[a, 1]) - d[:, 1] * (NX[a, 0] - V0[a, 0])
+        return ~(s1 * s2 < 0)  # nan (start/goal) counts as tangent
+
+    keep = tangent(I, J) & tangent(J, I)
+    I, J = I[keep], J[keep]
+    A, B = X[I], X[J]
+    free = np.ones(len(I), bool)
+    lo, hi = np.minimum(A, B), np.maximum(A, B)
+    for v in polys:
+        m = free & np.all(hi >= v.min(axis=0), axis=1) & np.all(lo <= v.max(axis=0), axis=1)
+        ii = np.nonzero(m)[0]
+        if not len(ii):
+            continue
+        a, b = A[ii][:, None, :], B[ii][:, None, :]
+        c, d = v[None], np.roll(v, -1, axis=0)[None]
+
+        def cr(p, q, r):
+            return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+        hit = (cr(a, b, c) * cr(a, b, d) < 0) & (cr(c, d, a) * cr(c, d, b) < 0)
+        free[ii[hit.any(axis=1)]] = False
+    I, J = I[free], J[free]
+    w = np.linalg.norm(X[I] - X[J], axis=1)
+    g = csr_matrix((w, (I, J)), shape=(len(X), len(X)))
+    dist = dijkstra(g, directed=False, indices=0)
+    return float(dist[1])
+
+
+def bracket(sc: Scenario, n_sides: int = 96):
+    lo = visibility_length(sc, polygonised_obstacles(sc, n_sides, outer=False))
+    hi = visibility_length(sc, polygonised_obstacles(sc, n_sides, outer=True))
+    return lo, hi
+
+
+def assert_bracketed(sc, res, n_sides=96, gap=5e-3):
+    lo, hi = bracket(sc, n_sides)
+    slack = 1e-7 * sc.world.size
+    if math.isinf(res.length):
+        assert res.status == "unreachable"
+        assert math.isinf(hi), "a feasible polygonal path exists but the oracle says unreachable"
+        return lo, hi
+    assert lo - slack <= res.length <= hi + slack, (lo, res.length, hi)
+    if math.isfinite(hi):
+        assert hi - lo <= gap * res.length
+    return lo, hi
+
+
+def scen(obstacles, start, goal, bounds=BIG, clearance=0.0):
+    return Scenario("t", World(bounds, tuple(obstacles)), start, goal, clearance=clearance)
+
+
+# ------------------------------------------------------------------------------------------------
+# closed forms
+# ------------------------------------------------------------------------------------------------
+def test_free_direct_line():
+    sc = scen([Circle((5.0, 5.0), 1.0)], (0.0, 0.0), (10.0, -3.0))
+    res = shortest_path(sc)
+    assert res.status == "solved"
+    assert res.length == pytest.approx(math.hypot(10, 3), abs=1e-12)
+    assert len(res.pieces) == 1 and res.pieces[0][0] == "line"
+    check_path(sc, res)
+
+
+def test_empty_world():
+    sc = scen([], (1.0, 2.0), (4.0, 6.0))
+    res = shortest_path(sc)
+    assert res.length == pytest.approx(5.0, abs=1e-12)
+    check_path(sc, res)
+
+
+@pytest.mark.parametrize("d,r", [(5.0, 2.0), (3.0, 2.9), (10.0, 0.5)])
+def test_single_disk_closed_form(d, r):
+    sc = scen([Circle((d, 0.0), r)], (0.0, 0.0), (2 * d, 0.0))
+    res = shortest_path(sc)
+    alpha = math.acos(r / d)
+    expected = 2 * math.sqrt(d * d - r * r) + r * (math.pi - 2 * alpha)
+    assert res.status == "solved"
+    assert abs(res.length - expected) <= 1e-9
+    kinds = [p[0] for p in res.pieces]
+    assert kinds == ["line", "arc", "line"]
+    arc = res.pieces[1]
+    assert arc[2] == pytest.approx(r) and abs(arc[4] - arc[3]) == pytest.approx(math.pi - 2 * alpha, abs=1e-12)
+    check_path(sc, res)
+    # a denser sample is shorter, and never below the exact length
+    fine = sample(res, max_angle_step=0.001)
+    assert res.length - 1e-12 <= polyline_length(fine) < polyline_length(res.path)
+
+
+def test_clearance_equals_grown_circles():
+    circles = [Circle((3.0, 0.3), 1.0), Circle((6.0, -0.5), 1.2), Circle((4.5, 2.5), 0.7)]
+    c = 0.4
+    a = shortest_path(scen(circles, (0.0, 0.0), (9.0, 0.5), clearance=c))
+    grown = [Circle(o.center, o.radius + c) for o in circles]
+    b = shortest_path(scen(grown, (0.0, 0.0), (9.0, 0.5)))
+    assert a.status == b.status == "solved"
+    assert abs(a.length - b.length) <= 1e-9
+    check_path(scen(circles, (0.0, 0.0), (9.0, 0.5), clearance=c), a)
+
+
+def test_square_corners_clearance_zero():
+    sq = Polygon(((4.0, -1.0), (6.0, -1.0), (6.0, 1.0), (4.0, 1.0)))
+    sc = scen([sq], (0.0, 0.0), (10.0, 0.0))
+    res = shortest_path(sc)
+    assert abs(res.length - (2 * math.sqrt(17.0) + 2.0)) <= 1e-9
+    assert all(p[0] == "line" for p in res.pieces)
+    check_path(sc, res)
+
+
+@pytest.mark.parametrize("c", [0.25, 0.5, 1.0])
+def test_rounded_square(c):
+    sq = Polygon(((4.0, -1.0), (6.0, -1.0), (6.0, 1.0), (4.0, 1.0)))
+    sc = scen([sq], (0.0, 0.0), (10.0, 0.0), clearance=c)
+    res = shortest_path(sc)
+    # tangent from the start to the corner disk at (4, 1), arc to the top normal, edge, mirror image
+    dd = math.sqrt(17.0)
+    phi = math.atan2(-1.0, -4.0) % (2 * math.pi)
+    theta = phi - math.acos(c / dd)
+    expected = 2 * (math.sqrt(17.0 - c * c) + c * (theta - math.pi / 2)) + 2.0
+    assert abs(res.length - expected) <= 1e-9
+    check_path(sc, res)
+    assert_bracketed(sc, res)
+
+
+def test_polygon_orientation_does_not_matter():
+    v = ((4.0, -1.0), (6.0, -0.5), (5.5, 1.5), (4.2, 1.0))
+    a = shortest_path(scen([Polygon(v)], (0.0, 0.0), (10.0, 0.3), clearance=0.3))
+    b = shortest_path(scen([Polygon(v[::-1])], (0.0, 0.0), (10.0, 0.3), clearance=0.3))
+    assert abs(a.length - b.length) <= 1e-9
+
+
+def test_two_overlapping_disks():
+    obs = [Circle((4.0, 0.2), 1.5), Circle((5.8, -0.3), 1.6)]
+    sc = scen(obs, (0.0, 0.0), (10.0, 0.0))
+    res = shortest_path(sc)
+    check_path(sc, res)
+    lo, hi = assert_bracketed(sc, res)
+    # going around the union is longer than around either disk alone
+    for o in obs:
+        assert res.length > shortest_path(scen([o], (0.0, 0.0), (10.0, 0.0))).length + 1e-3
+
+
+def test_nonconvex_polygon_clearance_zero():
+    # a U open towards the start: the path must leave the pocket and go round
+    u = Polygon(((3, -3), (8, -3), (8, 3), (3, 3), (3, 2), (7, 2), (7, -2), (3, -2)))
+    sc = scen([u], (5.0, 0.0), (12.0, 0.0))
+    res = shortest_path(sc)
+    check_path(sc, res)
+    lo, hi = assert_bracketed(sc, res)
+    assert abs(lo - res.length) <= 1e-6 and abs(hi - res.length) <= 1e-6
+
+
+def test_wall_makes_goal_unreachable():
+    wall = [Circle((5.0, y), 0.8) for y in np.arange(-0.5, 10.6, 1.0)]
+    sc = scen(wall, (1.0, 5.0), (9.0, 5.0), bounds=(0.0, 0.0, 10.0, 10.0))
+    res = shortest_path(sc)
+    assert res.status == "unreachable"
+    assert res.length == math.inf
+    assert res.path.shape == (0, 2) and res.pieces == ()
+    # with a gap in the wall it is solved
+    gapped = [w for w in wall if abs(w.center[1] - 5.5) > 0.6]
+    res2 = shortest_path(scen(gapped, (1.0, 5.0), (9.0, 5.0), bounds=(0.0, 0.0, 10.0, 10.0)))
+    assert res2.status == "solved"
+
+
+def test_clearance_closes_a_gap():
+    obs = [Circle((5.0, 2.0), 1.0), Circle((5.0, -1.0), 1.0)]  # gap of 1 between them
+    bounds = (0.0, -2.5, 10.0, 3.5)
+    assert shortest_path(scen(obs, (0.0, 0.5), (10.0, 0.5), bounds=bounds, clearance=0.45)).status == "solved"
+    res = shortest_path(scen(obs, (0.0, 0.5), (10.0, 0.5), bounds=bounds, clearance=0.55))
+    # the gap is closed; around the outside the disks touch the bounds once grown
+    assert res.status == "unreachable"
+
+
+def test_bounds_force_a_longer_way():
+    disk = Circle((5.0, 6.5), 3.0)
+    start, goal = (1.0, 5.0), (9.0, 5.0)
+    free = shortest_path(scen([disk], start, goal, bounds=(-20.0, -20.0, 30.0, 30.0)))
+    # the bottom of the disk (y = 3.5) is below the lower side: the short way round is cut off,
+    # though its tangent points (y ~ 3.76) are inside the bounds; only the arc leaves them
+    sc = scen([disk], start, goal, bounds=(0.0, 3.6, 10.0, 12.0))
+    res = shortest_path(sc)
+    assert res.status == "solved"
+    assert res.length > free.length + 1.0
+    check_path(sc, res)
+    d = math.hypot(4.0, 1.5)
+    gamma = 2 * math.atan2(4.0, 1.5)
+    alpha = math.acos(3.0 / d)
+    over = 2 * math.sqrt(d * d - 9.0) + 3.0 * (2 * math.pi - gamma - 2 * alpha)
+    under = 2 * math.sqrt(d * d - 9.0) + 3.0 * (gamma - 2 * alpha)
+    assert abs(free.length - under) <= 1e-9
+    assert abs(res.length - over) <= 1e-9
+    # a disk across the top side as well: no way at all
+    sc2 = scen([disk], start, goal, bounds=(0.0, 3.6, 10.0, 9.4))
+    assert shortest_path(sc2).status == "unreachable"
+
+
+def test_start_and_goal_blocked_defensive():
+    sc = scen([Circle((5.0, 0.0), 1.0)], (0.0, 0.0), (10.0, 0.0))
+    bad = scen([Circle((5.0, 0.0), 1.0)], (0.0, 0.0), (10.0, 0.0))
+    object.__setattr__(bad, "start", (5.0, 0.5))  # bypass the scenario's validation
+    r = shortest_path(bad)
+    assert r.status == "start_blocked" and r.length == math.inf and r.path.shape == (0, 2)
+    object.__setattr__(bad, "start", (0.0, 0.0))
+    object.__setattr__(bad, "goal", (100.0, 0.0))  # outside the bounds
+    assert shortest_path(bad).status == "goal_blocked"
+    assert shortest_path(sc).status == "solved"
+
+
+def test_supports():
+    sc = scen([Circle((5.0, 0.0), 1.0), Polygon(((0, 3), (1, 3), (1, 4)))], (0.0, 0.0), (10.0, 0.0))
+    assert supports(sc)
+    fake = types.SimpleNamespace(world=types.SimpleNamespace(obstacles=(object(),)))
+    assert not supports(fake)
+    with pytest.raises(ScenarioError):
+        shortest_path(fake)
+
+
+# ------------------------------------------------------------------------------------------------
+# random worlds against the independent method
+# ------------------------------------------------------------------------------------------------
+def random_world(seed):
+    rng = np.random.default_rng(seed)
+    bounds = (0.0, 0.0, 20.0, 14.0)
+    c = [0.0, 0.3, 0.6][seed % 3]
+    start, goal = np.array([1.0, rng.uniform(1, 13)]), np.array([19.0, rng.uniform(1, 13)])
+    obs = []
+    for _ in range(int(rng.integers(5, 16))):
+        ctr = rng.uniform([2, -1], [18, 15])
+        r = rng.uniform(0.5, 2.5)
+        obs.append(Circle((float(ctr[0]), float(ctr[1])), float(r)))
+    for _ in range(int(rng.integers(1, 4))):
+        ctr = rng.uniform([3, 1], [17, 13])
+        k = int(rng.integers(3, 7))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        rad = rng.uniform(0.6, 2.0)
+        pts = ctr + rad * np.stack([np.cos(ang), np.sin(ang)], axis=1) * rng.uniform(0.7, 1.0, (k, 1))
+        hull = pts[ConvexHull(pts).vertices]
+        obs.append(Polygon(tuple((float(x), float(y)) for x, y in hull)))
+    world = World(bounds, tuple(obs))
+    obs = [o for o in obs if float(np.min(World(bounds, (o,)).clearance(np.stack([start, goal])))) > c + 0.1]
+    return Scenario(f"random-{seed}", World(bounds, tuple(obs)), tuple(start), tuple(goal), clearance=c)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_worlds_against_polygonised_visibility(seed):
+    sc = random_world(seed)
+    res = shortest_path(sc)
+    assert res.status in ("solved", "unreachable")
+    assert_bracketed(sc, res)
+    if res.status == "solved":
+        check_path(sc, res)
+        assert res.length >= math.dist(sc.start, sc.goal) - 1e-12
+
+
+def test_random_worlds_are_mostly_nontrivial():
+    # guard against a vacuous random test: most worlds are solved and need a detour
+    solved = detour = 0
+    for seed in range(12):
+        sc = random_world(seed)
+        res = shortest_path(sc)
+        solved += res.status == "solved"
+        detour += res.status == "solved" and res.length > math.dist(sc.start, sc.goal) + 1e-3
+    assert solved >= 8 and detour >= 6
+
+
+def test_dense_random_world_path_is_feasible():
+    rng = np.random.default_rng(7)
+    obs = []
+    while len(obs) < 120:
+        ctr = rng.uniform(0, 50, 2)
+        if min(np.hypot(*(ctr - 1)), np.hypot(*(ctr - 49))) < 4:
+            continue
+        obs.append(Circle((float(ctr[0]), float(ctr[1])), float(rng.uniform(0.5, 2.0))))
+    sc = scen(obs, (1.0, 1.0), (49.0, 49.0), bounds=(0.0, 0.0, 50.0, 50.0), clearance=0.2)
+    res = shortest_path(sc)
+    assert res.status == "solved"
+    check_path(sc, res)
+    # the path never crosses a grown circle (exact pieces): every line piece keeps the clearance
+    for pc in res.pieces:
+        if pc[0] == "line":
+            assert float(sc.world.segment_clearance(np.asarray(pc[1]), np.asarray(pc[2]))) >= 0.2 - 1e-9
