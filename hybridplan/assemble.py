@@ -24,19 +24,20 @@ MIN_CURVE_SAMPLES = 200
 _MAX_CURVE_SAMPLES = 1 << 15
 
 
-def dense_path(curve: BSplineCurve, scenario: Scenario) -> tuple[np.ndarray, Certificate]:
+def dense_path(curve: BSplineCurve, scenario: Scenario, densify: bool = True) -> tuple[np.ndarray, Certificate]:
     """A polyline sample of ``curve`` dense enough for its chords to keep the clearance.
 
     A chord of a curve of curvature kappa between samples ``h`` apart cuts inside it by about
     ``kappa h^2 / 8``; the sample count starts at one point per 0.2 % of the world's size (at least
-    200) and doubles until the polyline itself is certified (or a cap of 32768 points).
+    200) and, with ``densify``, doubles until the polyline itself is certified (or a cap of 32768
+    points). Densifying is pointless for a curve already refuted, so callers pass ``False`` then.
     """
     n = max(MIN_CURVE_SAMPLES, int(np.ceil(curve.length / (0.002 * scenario.world.size))) + 1)
     while True:
         path = curve.sample(n)
         path[0], path[-1] = scenario.start, scenario.goal
         cert = certify_polyline(path, scenario.world, scenario.clearance, scenario.max_curvature)
-        if cert.feasible or n >= _MAX_CURVE_SAMPLES:
+        if cert.feasible or not densify or n >= _MAX_CURVE_SAMPLES:
             return path, cert
         n = min(2 * n, _MAX_CURVE_SAMPLES)
 
@@ -94,7 +95,7 @@ def finish(
     cert: Certificate | None = None
     if curve is not None:
         curve_cert = certify_curve(curve, scenario.world, scenario.clearance, scenario.max_curvature)
-        poly, poly_cert = dense_path(curve, scenario)
+        poly, poly_cert = dense_path(curve, scenario, densify=curve_cert.feasible)
         lo, hi = curve.domain
         cert = _check_ends(_combine(curve_cert, poly_cert), curve(np.array([lo, hi])), scenario)
         length = curve.length

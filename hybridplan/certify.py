@@ -205,7 +205,8 @@ def _certify_curvature(curve: BSplineCurve, kmax: float, grid: np.ndarray, max_d
     if curve.degree < 2:
         # degree-1 curves have curvature impulses at every corner of the control polygon
         d = np.diff(curve.control_points, axis=0)
-        turn = np.abs(np.cross(d[:-1], d[1:])) > 1e-12 * np.linalg.norm(d[:-1], axis=1) * np.linalg.norm(d[1:], axis=1)
+        cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+        turn = np.abs(cross) > 1e-12 * np.linalg.norm(d[:-1], axis=1) * np.linalg.norm(d[1:], axis=1)
         return (not np.any(turn)), (0.0 if not np.any(turn) else np.inf), 0, "a degree-1 curve has corners"
     s1 = _local_bounds(curve, 1)
     s2 = _local_bounds(curve, 2)

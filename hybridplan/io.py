@@ -12,10 +12,6 @@ from .scenario import Scenario
 __all__ = ["load_scenario", "save_scenario", "save_result", "load_result", "as_scenario"]
 
 
-def _reject_constant(name: str):
-    raise ScenarioError("scenario", "finite JSON numbers", name, detail="NaN and Infinity are not allowed")
-
-
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario JSON file; relative map paths resolve against its folder."""
     path = Path(path)
@@ -24,7 +20,8 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as exc:
         raise ScenarioError("scenario", "a readable scenario file", str(path), detail=exc.strerror) from None
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        # NaN and Infinity parse to floats here so that validation rejects them naming their key
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError("scenario", "valid JSON", str(path), detail=f"line {exc.lineno}: {exc.msg}") from None
     scen = Scenario.from_dict(data, base_dir=path.parent)

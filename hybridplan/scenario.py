@@ -15,7 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import ScenarioError
-from .world import Circle, Polygon, World
+from .world import Circle, OccupancyGrid, Polygon, World
 
 __all__ = ["Scenario"]
 
@@ -34,13 +34,13 @@ def _number(value: Any, key: str, *, positive: bool = False, nonnegative: bool =
 
 
 def _point(value: Any, key: str) -> tuple[float, float]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
         raise ScenarioError(key, "a point [x, y]", value)
     return (_number(value[0], f"{key}[0]"), _number(value[1], f"{key}[1]"))
 
 
 def _bounds(value: Any) -> tuple[float, float, float, float]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 4:
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 4:
         raise ScenarioError("bounds", "[xmin, ymin, xmax, ymax]", value)
     b = tuple(_number(v, f"bounds[{i}]") for i, v in enumerate(value))
     if not (b[0] < b[2]):
@@ -51,6 +51,8 @@ def _bounds(value: Any) -> tuple[float, float, float, float]:
 
 
 def _obstacle(spec: Any, key: str, base_dir: Path | None):
+    if isinstance(spec, OccupancyGrid):
+        return spec
     if isinstance(spec, (Circle, Polygon)):
         spec = spec.to_dict()
     if not isinstance(spec, Mapping):
@@ -65,7 +67,7 @@ def _obstacle(spec: Any, key: str, base_dir: Path | None):
         if "vertices" not in spec:
             raise ScenarioError(f"{key}.vertices", "a list of [x, y] (required for a polygon)", None, detail="missing key")
         raw = spec["vertices"]
-        if isinstance(raw, (str, bytes)) or not hasattr(raw, "__len__") or len(raw) < 3:
+        if not isinstance(raw, (list, tuple, np.ndarray)) or len(raw) < 3:
             raise ScenarioError(f"{key}.vertices", "3 or more [x, y] points", raw)
         verts = tuple(_point(v, f"{key}.vertices[{i}]") for i, v in enumerate(raw))
         if verts[0] == verts[-1]:
@@ -80,8 +82,29 @@ def _obstacle(spec: Any, key: str, base_dir: Path | None):
             raise ScenarioError(f"{key}.vertices", "a simple polygon", raw, detail="edges intersect")
         return poly
     if kind == "occupancy_grid":
-        raise ScenarioError(f"{key}.type", "'circle' or 'polygon' (occupancy grids are not supported yet)", kind)
+        return _grid_obstacle(spec, key, base_dir)
     raise ScenarioError(f"{key}.type", "'circle', 'polygon' or 'occupancy_grid'", kind)
+
+
+def _grid_obstacle(spec: Mapping, key: str, base_dir: Path | None) -> OccupancyGrid:
+    """An ``occupancy_grid`` obstacle: the map file (ROS YAML or MovingAI .map) relative to ``base_dir``.
+
+    The path is kept as written, so :meth:`Scenario.to_dict` writes it back unchanged.
+    """
+    from .grid import load_map
+
+    if "map" not in spec:
+        raise ScenarioError(f"{key}.map", "a map file path (required for an occupancy_grid)", None, detail="missing key")
+    raw = spec["map"]
+    if not isinstance(raw, (str, Path)) or not str(raw):
+        raise ScenarioError(f"{key}.map", "a map file path (string)", raw)
+    path = Path(raw)
+    if not path.is_absolute():
+        if base_dir is None:
+            raise ScenarioError(f"{key}.map", "an absolute path (the scenario has no folder to resolve a relative one)",
+                                str(raw), detail="load the scenario from a file or pass base_dir")
+        path = base_dir / path
+    return load_map(path, f"{key}.map", source=str(raw))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,184 @@
+"""The seed cost: known figures, batch agreement and an independent computation of the formula."""
+
+import numpy as np
+import pytest
+from matplotlib.path import Path
+
+from hybridplan.builtins import load_builtin
+from hybridplan.cost import DEFAULT_BETA, seed_cost
+from hybridplan.world import Circle, Polygon, World
+
+
+def _line(a, b, n):
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return np.asarray(a, float) + t * (np.asarray(b, float) - np.asarray(a, float))
+
+
+def test_yarpiz_straight_line_figures():
+    s = load_builtin("yarpiz")
+    p = _line(s.start, s.goal, 100)
+    terms = seed_cost(p, s.world, s.clearance)
+    assert DEFAULT_BETA == 100.0
+    assert float(terms.length) == pytest.approx(7.211103, abs=5e-7)
+    assert float(terms.violation) == pytest.approx(0.040604, abs=5e-7)
+    assert float(terms.cost) == pytest.approx(36.4910, abs=5e-5)
+    assert terms.cost.shape == terms.length.shape == terms.violation.shape == ()
+    # cost = L (1 + beta v)
+    assert float(terms.cost) == pytest.approx(float(terms.length) * (1 + 100 * float(terms.violation)), rel=1e-14)
+
+
+def test_yarpiz_straight_line_independent():
+    # the seed's own formula for circles: mean over samples and circles of max(0, 1 - d / r)
+    s = load_builtin("yarpiz")
+    p = _line(s.start, s.goal, 100)
+    circles = np.array([[1.5, 4.5, 1.5], [4.0, 3.0, 1.0], [1.2, 1.5, 0.8]])
+    d = np.hypot(p[:, None, 0] - circles[:, 0], p[:, None, 1] - circles[:, 1])
+    v = np.maximum(0.0, 1.0 - d / circles[:, 2]).mean()
+    L = np.hypot(4.0, 6.0)
+    terms = seed_cost(p, s.world)
+    assert float(terms.violation) == pytest.approx(v, rel=1e-12)
+    assert float(terms.length) == pytest.approx(L, rel=1e-12)
+    assert float(terms.cost) == pytest.approx(L * (1 + 100 * v), rel=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# independent violation formula, polygons with known inradius and clearance > 0
+
+RECT = [(3.0, 3.0), (7.0, 3.0), (7.0, 5.0), (3.0, 5.0)]  # 4 x 2: inradius 1
+TRI = [(1.0, 6.0), (1.0, 10.0), (4.0, 6.0)]  # right triangle, legs 4 and 3: inradius 1
+CIRCLES = [((8.0, 8.0), 1.2), ((2.0, 2.0), 0.5)]
+
+
+def _world():
+    obs = (Circle(*CIRCLES[0]), Polygon(tuple(RECT)), Circle(*CIRCLES[1]), Polygon(tuple(TRI)))
+    return World((0.0, 0.0, 10.0, 10.0), obs)
+
+
+def _seg_dist(p, a, b):
+    ab = np.subtract(b, a)
+    t = np.clip(((p - a) @ ab) / (ab @ ab), 0, 1)
+    q = np.asarray(a) + t[:, None] * ab
+    return np.linalg.norm(p - q, axis=1)
+
+
+def _poly_sd(p, verts):
+    v = np.asarray(verts, float)
+    d = np.min([_seg_dist(p, v[i], v[(i + 1) % len(v)]) for i in range(len(v))], axis=0)
+    return np.where(Path(v).contains_points(p), -d, d)
+
+
+def _reference(samples, clearance, beta, size=np.hypot(10, 10), bounds=(0, 0, 10, 10)):
+    """cost, length, violation of one path (n, 2), straight from the cost.py docstring."""
+    pen = []
+    for (c, r) in CIRCLES[:1]:
+        sd = np.hypot(samples[:, 0] - c[0], samples[:, 1] - c[1]) - r
+        pen.append(np.maximum(0, (clearance - sd) / (r + clearance)))
+    pen.append(np.maximum(0, (clearance - _poly_sd(samples, RECT)) / (1.0 + clearance)))
+    c, r = CIRCLES[1]
+    sd = np.hypot(samples[:, 0] - c[0], samples[:, 1] - c[1]) - r
+    pen.append(np.maximum(0, (clearance - sd) / (r + clearance)))
+    pen.append(np.maximum(0, (clearance - _poly_sd(samples, TRI)) / (1.0 + clearance)))
+    v = np.mean(pen)
+    x0, y0, x1, y1 = bounds
+    margin = np.minimum(np.minimum(samples[:, 0] - x0, x1 - samples[:, 0]), np.minimum(samples[:, 1] - y0, y1 - samples[:, 1]))
+    v += np.mean(np.maximum(0, -margin) / (0.01 * size))
+    L = np.sum(np.linalg.norm(np.diff(samples, axis=0), axis=1))
+    return L * (1 + beta * v), L, v
+
+
+def test_polygon_depths_are_the_known_inradii():
+    w = _world()
+    np.testing.assert_allclose(w.depths, [1.2, 1.0, 0.5, 1.0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("clearance,beta", [(0.0, 100.0), (0.3, 100.0), (0.75, 7.0)])
+def test_violation_matches_independent_formula(clearance, beta):
+    w = _world()
+    rng = np.random.default_rng(int(clearance * 100))
+    for _ in range(6):
+        # wiggly paths through the obstacles (some samples outside the bounds too)
+        ctrl = rng.uniform(-0.5, 10.5, size=(5, 2))
+        t = np.linspace(0, 1, 80)
+        samples = np.stack([np.interp(t, np.linspace(0, 1, 5), ctrl[:, k]) for k in range(2)], axis=1)
+        samples += rng.normal(scale=0.05, size=samples.shape)
+        ref_cost, ref_L, ref_v = _reference(samples, clearance, beta)
+        terms = seed_cost(samples, w, clearance, beta)
+        assert float(terms.length) == pytest.approx(ref_L, rel=1e-12)
+        # polygon depths are computed numerically (to ~1e-6 of their size)
+        assert float(terms.violation) == pytest.approx(ref_v, rel=1e-5, abs=1e-12)
+        assert float(terms.cost) == pytest.approx(ref_cost, rel=1e-5)
+        assert ref_v > 0
+
+
+def test_circle_penetration_near_surface():
+    # samples just inside and just outside a grown circle: the screening must not drop any
+    w = World((-10.0, -10.0, 10.0, 10.0), (Circle((0.3, -0.2), 2.0),))
+    clearance = 0.5
+    ang = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    for dr in (-1e-6, -1e-9, 1e-9, 1e-6):
+        R = 2.5 + dr
+        p = np.stack([0.3 + R * np.cos(ang), -0.2 + R * np.sin(ang)], axis=1)
+        ref = np.maximum(0, 1 - np.hypot(p[:, 0] - 0.3, p[:, 1] + 0.2) / 2.5).mean()
+        got = float(seed_cost(p, w, clearance).violation)
+        assert got == pytest.approx(ref, rel=1e-6, abs=1e-15)
+        assert (got > 0) == (dr < 0)
+
+
+def test_batch_equals_per_path():
+    w = _world()
+    rng = np.random.default_rng(1)
+    batch = rng.uniform(-0.5, 10.5, size=(3, 4, 60, 2))
+    terms = seed_cost(batch, w, 0.2)
+    assert terms.cost.shape == (3, 4)
+    for i in range(3):
+        for j in range(4):
+            one = seed_cost(batch[i, j], w, 0.2)
+            assert float(terms.cost[i, j]) == pytest.approx(float(one.cost), rel=1e-13)
+            assert float(terms.violation[i, j]) == pytest.approx(float(one.violation), rel=1e-13, abs=1e-15)
+            assert float(terms.length[i, j]) == pytest.approx(float(one.length), rel=1e-13)
+
+
+def test_batch_equals_per_path_circles_only():
+    s = load_builtin("seed-env1")
+    rng = np.random.default_rng(2)
+    batch = rng.uniform(0, 20, size=(25, 100, 2))
+    terms = seed_cost(batch, s.world, 0.1)
+    circles = s.world.circles
+    for i in range(25):
+        p = batch[i]
+        d = np.hypot(p[:, None, 0] - circles[:, 0], p[:, None, 1] - circles[:, 1])
+        v = np.maximum(0, 1 - d / (circles[:, 2] + 0.1)).mean()
+        assert float(terms.violation[i]) == pytest.approx(v, rel=1e-12, abs=1e-15)
+        assert float(seed_cost(p, s.world, 0.1).cost) == pytest.approx(float(terms.cost[i]), rel=1e-13)
+
+
+def test_zero_violation_far_from_obstacles():
+    w = _world()
+    p = _line((5.0, 0.5), (9.5, 0.5), 100)  # along the bottom, far from every obstacle
+    terms = seed_cost(p, w, 0.3)
+    assert float(terms.violation) == 0.0
+    assert float(terms.cost) == pytest.approx(4.5, rel=1e-13)
+    assert float(terms.cost) == float(terms.length)
+
+
+def test_no_obstacles():
+    w = World((0.0, 0.0, 1.0, 1.0), ())
+    p = np.random.default_rng(0).uniform(0, 1, size=(2, 30, 2))
+    terms = seed_cost(p, w, 0.5)
+    np.testing.assert_array_equal(terms.violation, 0.0)
+    np.testing.assert_allclose(terms.cost, terms.length)
+
+
+def test_out_of_bounds_term():
+    w = World((0.0, 0.0, 10.0, 10.0), ())
+    p = _line((-1.0, 5.0), (3.0, 5.0), 5)  # x = -1, 0, 1, 2, 3: one sample 1 outside
+    terms = seed_cost(p, w)
+    assert float(terms.violation) == pytest.approx((1.0 / (0.01 * np.hypot(10, 10))) / 5, rel=1e-13)
+    assert float(terms.length) == pytest.approx(4.0)
+
+
+def test_longer_path_costs_more_without_obstacles():
+    w = World((0.0, 0.0, 10.0, 10.0), ())
+    a = seed_cost(_line((1, 1), (9, 1), 50), w)
+    b = seed_cost(_line((1, 1), (9, 9), 50), w)
+    assert float(b.cost) > float(a.cost)
