@@ -45,6 +45,12 @@ def _build_parser() -> argparse.ArgumentParser:
     s.add_argument("--show", metavar="NAME", default=None, help="print this built-in as scenario JSON")
     s.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
 
+    from .bench.cli import add_bench_arguments
+
+    b = sub.add_parser("bench", help="run a benchmark suite: scenarios x methods x seeds through plan()")
+    add_bench_arguments(b)
+    b.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
+
     m = sub.add_parser("methods", help="list the planning methods")
     m.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show tracebacks")
     return parser
@@ -90,6 +96,12 @@ def _cmd_scenarios(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    from .bench.cli import bench_main
+
+    return bench_main(args)
+
+
 def _cmd_methods(args) -> int:
     from .registry import get_method, method_names
 
@@ -103,7 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     parser = _build_parser()
     args = parser.parse_args(argv)
-    handlers = {"plan": _cmd_plan, "scenarios": _cmd_scenarios, "methods": _cmd_methods}
+    handlers = {"plan": _cmd_plan, "scenarios": _cmd_scenarios, "bench": _cmd_bench, "methods": _cmd_methods}
     try:
         return handlers[args.command](args)
     except HybridPlanError as exc:

@@ -1,0 +1,223 @@
+"""Scenario sources of a benchmark suite: the ``--scenarios`` syntax.
+
+A *source* is one of
+
+``NAME``
+    A built-in scenario (see :func:`hybridplan.builtin_names`), e.g. ``yarpiz`` or ``seed-env1``.
+``builtins``
+    Every built-in scenario.
+``random:N1,N2,...[@K]``
+    Seeded random worlds (:func:`hybridplan.random_scenario`, 100 x 100 m, radii 0.5-2 m): for each
+    obstacle count ``N``, ``K`` worlds (default 1) with world seeds ``0 .. K-1``, named
+    ``random-N-sS``. ``random:10,20,40`` is one world per count, ``random:50@5`` five worlds of 50.
+``scaling``
+    The scaling family: one random world (world seed 0) of each of 10, 30, 100, 300 and 1000 circles
+    in 100 x 100 m, named ``scaling-N``. ``scaling@K`` gives ``K`` worlds per size
+    (``scaling-N-sS``).
+``PATH``
+    A scenario JSON file, or a folder: every ``*.json`` file in it (sorted, not recursive). A file
+    that does not load still becomes a scenario of the suite (labelled by its file stem), so that
+    each of its runs is reported as an error row instead of stopping the suite.
+
+On the command line several sources are given space-separated and/or comma-separated, e.g.
+``--scenarios yarpiz,seed-env1 random:10,20@3 ./worlds``; the numbers after ``random:`` are not
+split off (``yarpiz,random:10,20,scaling`` is ``yarpiz``, ``random:10,20``, ``scaling``).
+
+Every scenario of a suite has a *label* (the ``scenario`` column of the rows): the scenario's own
+``name``, made unique with a ``~2``, ``~3`` ... suffix when two sources give the same name.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from ..errors import OptionsError, ScenarioError
+
+__all__ = ["ScenarioEntry", "SCALING_SIZES", "split_sources", "resolve_scenarios"]
+
+#: obstacle counts of the ``scaling`` family
+SCALING_SIZES: tuple[int, ...] = (10, 30, 100, 300, 1000)
+
+_RANDOM_RE = re.compile(r"^random:(\d+(?:,\d+)*)(?:@(\d+))?$")
+_SCALING_RE = re.compile(r"^scaling(?:@(\d+))?$")
+_COUNT_RE = re.compile(r"^\d+(?:@\d+)?$")
+
+
+@dataclass(frozen=True)
+class ScenarioEntry:
+    """One scenario of a suite.
+
+    Attributes
+    ----------
+    label : str
+        Unique name in the suite (the ``scenario`` column).
+    ref : str or dict
+        What is handed to :func:`hybridplan.plan`: a built-in name, an absolute file path, or a
+        scenario dict (random worlds).
+    n_obstacles : int or None
+        Number of obstacles; ``None`` when the scenario does not load.
+    source : str
+        The source it came from (for messages).
+    scenario : Scenario or None
+        The loaded scenario (``None`` when it does not load; it is then planned anyway so that the
+        failure is reported per run).
+    load_error : str
+        Why it does not load, else ``""``.
+    """
+
+    label: str
+    ref: Any
+    n_obstacles: int | None
+    source: str
+    scenario: Any = None
+    load_error: str = ""
+
+
+def split_sources(tokens: str | Iterable[str]) -> list[str]:
+    """Split command-line scenario tokens into sources (see the module docstring).
+
+    Parameters
+    ----------
+    tokens : str or iterable of str
+        Space- and/or comma-separated sources.
+
+    Returns
+    -------
+    list of str
+    """
+    if isinstance(tokens, str):
+        tokens = tokens.split()
+    out: list[str] = []
+    for token in tokens:
+        for piece in (p.strip() for p in str(token).split(",")):
+            if not piece:
+                continue
+            if out and _COUNT_RE.match(piece) and out[-1].startswith("random:") and "@" not in out[-1]:
+                out[-1] = f"{out[-1]},{piece}"
+            else:
+                out.append(piece)
+    return out
+
+
+def _n_obstacles(scenario) -> int:
+    return len(scenario.world.obstacles)
+
+
+def _from_file(path: Path, source: str) -> ScenarioEntry:
+    from ..io import load_scenario
+
+    try:
+        scen = load_scenario(path)
+    except (ScenarioError, ValueError, OSError) as exc:
+        return ScenarioEntry(path.stem, str(path.resolve()), None, source, None, f"{type(exc).__name__}: {exc}")
+    return ScenarioEntry(scen.name, str(path.resolve()), _n_obstacles(scen), source, scen)
+
+
+def _expand(source: Any) -> list[ScenarioEntry]:
+    from ..builtins import builtin_names, load_builtin, random_scenario
+    from ..scenario import Scenario
+
+    if isinstance(source, Scenario):
+        return [ScenarioEntry(source.name, source.to_dict(), _n_obstacles(source), source.name, source)]
+    if isinstance(source, Mapping):
+        scen = Scenario.from_dict(source)
+        return [ScenarioEntry(scen.name, scen.to_dict(), _n_obstacles(scen), scen.name, scen)]
+    if isinstance(source, Path):
+        source = str(source)
+    if not isinstance(source, str) or not source:
+        raise OptionsError("scenarios", "built-in names, 'builtins', 'random:...', 'scaling', paths or Scenarios", source)
+    if source in builtin_names():
+        scen = load_builtin(source)
+        return [ScenarioEntry(source, source, _n_obstacles(scen), source, scen)]
+    if source == "builtins":
+        return [e for name in builtin_names() for e in _expand(name)]
+    m = _RANDOM_RE.match(source)
+    if m:
+        counts = [int(c) for c in m.group(1).split(",")]
+        k = int(m.group(2) or 1)
+        if k < 1:
+            raise OptionsError("scenarios", "random:N1,N2,...@K with K >= 1", source)
+        out = []
+        for n in counts:
+            for s in range(k):
+                scen = random_scenario(n, seed=s)
+                out.append(ScenarioEntry(scen.name, scen.to_dict(), n, source, scen))
+        return out
+    m = _SCALING_RE.match(source)
+    if m:
+        k = int(m.group(1) or 1)
+        if k < 1:
+            raise OptionsError("scenarios", "scaling@K with K >= 1", source)
+        out = []
+        for n in SCALING_SIZES:
+            for s in range(k):
+                name = f"scaling-{n}" if k == 1 else f"scaling-{n}-s{s}"
+                scen = random_scenario(n, seed=s, name=name)
+                out.append(ScenarioEntry(name, scen.to_dict(), n, source, scen))
+        return out
+    p = Path(source)
+    if p.is_dir():
+        files = sorted(f for f in p.iterdir() if f.suffix == ".json" and f.is_file())
+        if not files:
+            raise OptionsError("scenarios", "a folder holding scenario *.json files", source, detail="no .json file")
+        return [_from_file(f, source) for f in files]
+    if p.is_file() or p.suffix == ".json":
+        if not p.exists():
+            raise OptionsError("scenarios", "an existing scenario file", source, detail="no such file")
+        return [_from_file(p, source)]
+    raise OptionsError(
+        "scenarios",
+        f"a built-in ({', '.join(builtin_names())}), 'builtins', 'random:N1,N2[@K]', 'scaling[@K]', "
+        "a scenario JSON file or a folder of them",
+        source,
+    )
+
+
+def resolve_scenarios(scenarios: Any) -> list[ScenarioEntry]:
+    """The scenarios of a suite, in order, with unique labels.
+
+    Parameters
+    ----------
+    scenarios : str, Scenario, dict, path, or a list of them
+        Sources (see the module docstring). A string is split with :func:`split_sources`.
+
+    Returns
+    -------
+    list of ScenarioEntry
+
+    Raises
+    ------
+    OptionsError
+        For a source that is none of the above (raised before any run).
+    """
+    from ..scenario import Scenario
+
+    if isinstance(scenarios, (str, Path, Scenario, Mapping)):
+        scenarios = split_sources(scenarios) if isinstance(scenarios, str) else [scenarios]
+    else:
+        scenarios = list(scenarios)
+        flat: list[Any] = []
+        for s in scenarios:
+            flat.extend(split_sources(s) if isinstance(s, str) else [s])
+        scenarios = flat
+    if not scenarios:
+        raise OptionsError("scenarios", "at least one scenario source", scenarios)
+    entries: list[ScenarioEntry] = []
+    seen: dict[str, int] = {}
+    for source in scenarios:
+        for e in _expand(source):
+            label = e.label
+            if any(x.label == label and x.ref == e.ref for x in entries):
+                continue  # the same scenario twice (e.g. ``builtins`` and ``yarpiz``)
+            if label in seen:
+                seen[label] += 1
+                label = f"{label}~{seen[e.label]}"
+                while label in seen:  # pragma: no cover - pathological names
+                    label += "~"
+                e = ScenarioEntry(label, e.ref, e.n_obstacles, e.source, e.scenario, e.load_error)
+            seen.setdefault(label, 1)
+            entries.append(e)
+    return entries
