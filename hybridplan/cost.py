@@ -9,7 +9,10 @@ with ``sd`` the signed distance to the obstacle and ``depth`` its largest inner 
 radius, a polygon's inradius). For a circle this is exactly the seed's ``max(0, 1 - d / r)`` with
 ``d`` the distance to the centre and ``r`` the radius grown by the clearance; for a polygon it is the
 analogous penetration depth of the polygon grown by the clearance, normalised to 1 at its deepest
-point. Samples outside the bounds add ``mean(max(0, -bounds_margin) / (0.01 * diagonal))``, which is
+point. An occupancy grid counts as one obstacle whose ``depth`` is its largest inner distance; its
+``sd`` in the cost is the grid's bilinear smooth field (``OccupancyGrid.smooth_distance(...,
+method="linear")``, within 0.914 cells of the exact distance, and about a hundred times faster than
+the exact one). Samples outside the bounds add ``mean(max(0, -bounds_margin) / (0.01 * diagonal))``, which is
 zero for every B-spline of control points inside the bounds (convex hull) and so leaves the seed's
 figures unchanged.
 """
@@ -78,6 +81,12 @@ def seed_cost_xy(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float 
             pts = np.stack([xs, ys], axis=-1)
             for poly in world.polygons:
                 pen = np.maximum(0.0, (clearance - poly.signed_distance(pts)) / (poly.depth + clearance))
+                total = total + pen.sum(axis=-1)
+        if world.grids:
+            pts = np.stack([xs, ys], axis=-1)
+            for grid in world.grids:
+                sd = grid.smooth_distance(pts, world.bounds, method="linear")
+                pen = np.maximum(0.0, (clearance - sd) / (grid.depth + clearance))
                 total = total + pen.sum(axis=-1)
         violation = total / (n_samples * len(world.obstacles))
     else:

@@ -89,7 +89,9 @@ def _obstacle(spec: Any, key: str, base_dir: Path | None):
 def _grid_obstacle(spec: Mapping, key: str, base_dir: Path | None) -> OccupancyGrid:
     """An ``occupancy_grid`` obstacle: the map file (ROS YAML or MovingAI .map) relative to ``base_dir``.
 
-    The path is kept as written, so :meth:`Scenario.to_dict` writes it back unchanged.
+    The path is kept as written, so :meth:`Scenario.to_dict` writes it back unchanged. Without a
+    ``base_dir``, a relative ``map`` is an error unless the spec carries ``resolved_map``, the
+    absolute path :meth:`OccupancyGrid.to_dict` adds (so ``Scenario.from_dict(s.to_dict())`` works).
     """
     from .grid import load_map
 
@@ -100,6 +102,9 @@ def _grid_obstacle(spec: Mapping, key: str, base_dir: Path | None) -> OccupancyG
         raise ScenarioError(f"{key}.map", "a map file path (string)", raw)
     path = Path(raw)
     if not path.is_absolute():
+        resolved = spec.get("resolved_map")
+        if base_dir is None and isinstance(resolved, str) and Path(resolved).is_absolute() and Path(resolved).is_file():
+            return load_map(Path(resolved), f"{key}.map", source=str(raw))
         if base_dir is None:
             raise ScenarioError(f"{key}.map", "an absolute path (the scenario has no folder to resolve a relative one)",
                                 str(raw), detail="load the scenario from a file or pass base_dir")

@@ -1,4 +1,4 @@
-"""The planning world: rectangular bounds and circular and polygonal obstacles.
+"""The planning world: rectangular bounds and circular, polygonal and occupancy-grid obstacles.
 
 All geometry is vectorised: functions take points of shape ``(..., 2)`` (coordinate axis last) and
 return arrays of shape ``(...)`` or ``(..., n_obstacles)``. Distances are *signed*: positive outside an
@@ -13,9 +13,12 @@ from typing import Union
 
 import numpy as np
 
+from .grid import OccupancyGrid
+
 __all__ = [
     "Circle",
     "Polygon",
+    "OccupancyGrid",
     "Obstacle",
     "World",
     "point_segment_distance",
@@ -154,8 +157,7 @@ class Polygon:
         Where a segment enters the polygon the value is negative: the deepest of 33 evenly spaced
         points along it (a lower bound on the depth is not needed; the sign is exact).
         """
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
+        a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
         va, vb = self._edges
         ea, eb = a[..., None, :], b[..., None, :]
         dist = np.min(_segment_segment_distance(ea, eb, va, vb), axis=-1)
@@ -212,7 +214,7 @@ class Polygon:
         return {"type": "polygon", "vertices": [[float(x), float(y)] for x, y in self.vertices]}
 
 
-Obstacle = Union[Circle, Polygon]
+Obstacle = Union[Circle, Polygon, OccupancyGrid]
 
 
 @dataclass(frozen=True)
@@ -224,7 +226,9 @@ class World:
     bounds : tuple of float
         ``(xmin, ymin, xmax, ymax)``; the whole path must stay inside.
     obstacles : tuple of Obstacle
-        Circles and polygons, in file order.
+        Circles, polygons and occupancy grids (:class:`~hybridplan.grid.OccupancyGrid`), in file
+        order. Every distance below is exact for all three kinds (a grid is the union of its
+        occupied cells).
     """
 
     bounds: tuple[float, float, float, float]
@@ -242,6 +246,15 @@ class World:
         return tuple(o for o in self.obstacles if isinstance(o, Polygon))
 
     @cached_property
+    def grids(self) -> tuple[OccupancyGrid, ...]:
+        """The occupancy-grid obstacles, in file order."""
+        return tuple(o for o in self.obstacles if isinstance(o, OccupancyGrid))
+
+    @cached_property
+    def _grid_columns(self) -> np.ndarray:
+        return np.array([k for k, o in enumerate(self.obstacles) if isinstance(o, OccupancyGrid)], dtype=int)
+
+    @cached_property
     def _circle_columns(self) -> np.ndarray:
         return np.array([k for k, o in enumerate(self.obstacles) if isinstance(o, Circle)], dtype=int)
 
@@ -251,7 +264,8 @@ class World:
 
     @cached_property
     def depths(self) -> np.ndarray:
-        """``(n_obstacles,)`` depth of each obstacle (radius for circles, inradius for polygons)."""
+        """``(n_obstacles,)`` depth of each obstacle (radius for circles, inradius for polygons, largest
+        inner distance for grids)."""
         return np.array([o.depth for o in self.obstacles], dtype=float)
 
     @property
@@ -287,6 +301,8 @@ class World:
             out[..., self._circle_columns] = self._circle_distances(points)
         for col, poly in zip(self._polygon_columns, self.polygons):
             out[..., col] = poly.signed_distance(points)
+        for col, grid in zip(self._grid_columns, self.grids):
+            out[..., col] = grid.signed_distance(points)
         return out
 
     def clearance(self, points: np.ndarray) -> np.ndarray:
@@ -323,6 +339,8 @@ class World:
             out = np.minimum(out, d.min(axis=-1))
         for poly in self.polygons:
             out = np.minimum(out, poly.segment_distance(a, b))
+        for grid in self.grids:
+            out = np.minimum(out, grid.segment_distance(a, b))
         return out
 
     def polyline_clearance(self, path: np.ndarray) -> float:
