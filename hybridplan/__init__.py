@@ -11,6 +11,7 @@ certificates, an exact shortest-path oracle, and OMPL's planners as baselines be
 from .builtins import builtin_names, load_builtin, random_scenario
 from .certify import Certificate, certify_curve, certify_polyline
 from .curves import BSplineCurve, curve_family
+from .grid import OccupancyGrid, load_map, save_ros_map
 from .errors import HybridPlanError, OptionsError, ScenarioError, UnknownMethodError
 from .io import as_scenario, load_result, load_scenario, save_result, save_scenario
 from .planner import DEFAULT_METHOD, optimal_length, plan
@@ -28,5 +29,5 @@ __all__ = [
     "load_scenario", "save_scenario", "save_result", "load_result", "as_scenario",
     "builtin_names", "load_builtin", "random_scenario", "method_names", "get_method",
     "optimal_length", "DEFAULT_METHOD", "HybridPlanError", "ScenarioError", "OptionsError",
-    "UnknownMethodError",
+    "UnknownMethodError", "OccupancyGrid", "load_map", "save_ros_map",
 ]

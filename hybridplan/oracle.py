@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -66,7 +67,7 @@ from scipy.spatial import cKDTree
 from .errors import ScenarioError
 from .world import Circle, Polygon, point_segment_distance, segments_intersect
 
-__all__ = ["OracleResult", "shortest_path", "supports", "sample", "pieces_length"]
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "supports", "sample", "pieces_length"]
 
 _TWO_PI = 2.0 * math.pi
 #: spacing of the per-disk angle keys ``disk * _KEY + angle``; angles used live in [-1, 2 pi + 1]
@@ -902,3 +903,13 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02)
         path = np.stack([S, G])
     object.__setattr__(res, "path", path)
     return res
+
+
+@lru_cache(maxsize=32)
+def cached_shortest_path(scenario) -> OracleResult:
+    """:func:`shortest_path` with default settings, cached per scenario (scenarios are immutable).
+
+    ``plan()`` (for the optimality gap) and the hybrid method's fallback share it, so a plan never
+    solves the same oracle twice.
+    """
+    return shortest_path(scenario)

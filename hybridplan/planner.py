@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from functools import lru_cache
 from typing import Any, Callable
 
 import numpy as np
@@ -41,14 +40,13 @@ def _check_time_limit(time_limit: Any) -> float | None:
     return t
 
 
-@lru_cache(maxsize=64)
 def _oracle_length(scenario: Scenario) -> float | None:
-    from .oracle import shortest_path, supports
+    from .oracle import cached_shortest_path, supports
 
     if not supports(scenario):
         return None
-    res = shortest_path(scenario)
-    return float(res.length) if res.status == "solved" else None
+    res = cached_shortest_path(scenario)
+    return float(res.length) if res.solved else None
 
 
 def optimal_length(scenario: Scenario) -> float | None:

@@ -11,6 +11,7 @@ import numpy as np
 
 from .result import PlanResult
 from .scenario import Scenario
+from .grid import OccupancyGrid
 from .world import Circle, Polygon
 
 __all__ = ["plot_scenario", "plot_result", "plot_convergence", "new_axes"]
@@ -38,6 +39,13 @@ def plot_scenario(scenario: Scenario, ax=None, *, show_clearance: bool = True):
             ax.add_patch(mpatches.Circle(obs.center, obs.radius, fc="0.55", ec="0.25", label=label))
         elif isinstance(obs, Polygon):
             ax.add_patch(mpatches.Polygon(np.asarray(obs.vertices), closed=True, fc="0.55", ec="0.25", label=label))
+        elif isinstance(obs, OccupancyGrid):
+            gx0, gy0, gx1, gy1 = obs.extent
+            cells = np.ma.masked_where(~obs.occupied, np.ones(obs.occupied.shape))
+            ax.imshow(cells, origin="lower", extent=(gx0, gx1, gy0, gy1), cmap="gray", vmin=0, vmax=1.8,
+                      interpolation="nearest", zorder=1)
+            if label:  # a legend entry for the cells (an empty rectangle carries it)
+                ax.add_patch(mpatches.Rectangle((gx0, gy0), 0, 0, fc="0.55", label=label))
     if show_clearance and c > 0 and scenario.world.obstacles:
         _draw_clearance(ax, scenario)
     ax.plot(*scenario.start, "o", color="tab:green", ms=8, label="start", zorder=5)

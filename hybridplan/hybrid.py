@@ -1,0 +1,509 @@
+"""Composite methods built on :func:`hybridplan.refine.refine`.
+
+``hybrid``
+    PSO over a few B-spline control points (:func:`hybridplan.global_search.search`) finds the
+    homotopy class; IPOPT refines it on a finer spline; the result is certified. With
+    ``multistart=k`` the best ``k`` PSO solutions of *distinct homotopy classes* (personal bests;
+    see :func:`homotopy_signature`) are refined and the shortest certified one is kept. If the
+    refinement fails or comes back longer than the certified PSO path, the PSO path is returned
+    (the message says so); an uncertified path is never marked feasible.
+``refine``
+    Refinement of a user-supplied curve (or of the straight line start -> goal).
+``graph+refine``
+    Refinement of the exact oracle's shortest path (:mod:`hybridplan.oracle`): a spline fitted to
+    the polyline of tangent segments and arcs, then smoothed and certified. With a curvature bound
+    this is the oracle's homotopy class made drivable.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from .assemble import finish
+from .curves import BSplineCurve
+from .errors import OptionsError
+from .global_search import SeedPlannerOptions, outcome_result, search
+from .refine import RefineOptions, RefineOutcome, refine
+from .registry import coerce_options, register_method
+from .result import PlanResult, Status
+from .scenario import Scenario
+
+__all__ = [
+    "HybridOptions",
+    "RefineMethodOptions",
+    "GraphRefineOptions",
+    "run_hybrid",
+    "run_refine",
+    "run_graph_refine",
+    "homotopy_signature",
+    "distinct_candidates",
+]
+
+#: share of a time limit the PSO may use in ``hybrid`` (the rest is left for the refinement)
+PSO_TIME_SHARE = 0.6
+
+
+def _coerce(value: Any, typ: type, name: str):
+    if value is None or isinstance(value, Mapping):
+        return coerce_options(typ, value, name)
+    if not isinstance(value, typ):
+        raise OptionsError(name, f"a {typ.__name__} or a dict of its fields", value)
+    return value
+
+
+@dataclass(frozen=True)
+class HybridOptions:
+    """Options of method ``hybrid``.
+
+    Attributes
+    ----------
+    pso : SeedPlannerOptions
+        The global search (defaults: the seed paper's PSO over 3 free B-spline control points).
+    refine : RefineOptions
+        The refinement (see :class:`hybridplan.refine.RefineOptions`).
+    multistart : int, default 1
+        PSO solutions of distinct homotopy classes to refine (the best of each class, by PSO cost);
+        the shortest certified refinement wins.
+    fallback : {"graph", "none"}, default "graph"
+        What seeds the refinement when the PSO finds no collision-free path (dense worlds, narrow
+        passages: three free control points cannot thread them): ``"graph"`` refines the exact
+        tangent-graph path instead (circle and polygon worlds; the oracle also proves a walled-off
+        goal unreachable at once), ``"none"`` refines the colliding PSO path and hopes.
+    """
+
+    pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)
+    refine: RefineOptions = field(default_factory=RefineOptions)
+    multistart: int = 1
+    fallback: str = "graph"
+
+    def __post_init__(self):
+        object.__setattr__(self, "pso", _coerce(self.pso, SeedPlannerOptions, "pso"))
+        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
+        m = self.multistart
+        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not (1 <= m <= 64):
+            raise OptionsError("multistart", "an integer in [1, 64]", m)
+        if self.fallback not in ("graph", "none"):
+            raise OptionsError("fallback", "'graph' or 'none'", self.fallback)
+
+
+@dataclass(frozen=True)
+class RefineMethodOptions:
+    """Options of method ``refine``.
+
+    Attributes
+    ----------
+    initial_control_points : sequence of (x, y) or None, default None
+        Control points of the initial clamped uniform B-spline (``None``: the straight line from
+        start to goal). Its ends are replaced by the scenario's start and goal.
+    degree : int, default 3
+        Degree of the initial B-spline.
+    refine : RefineOptions
+    """
+
+    initial_control_points: Any = None
+    degree: int = 3
+    refine: RefineOptions = field(default_factory=RefineOptions)
+
+    def __post_init__(self):
+        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
+        d = self.degree
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
+            raise OptionsError("degree", "an integer >= 1", d)
+        cp = self.initial_control_points
+        if cp is not None:
+            try:
+                arr = np.asarray(cp, dtype=float)
+            except (TypeError, ValueError):
+                raise OptionsError("initial_control_points", "a sequence of (x, y) points", cp) from None
+            if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2:
+                raise OptionsError("initial_control_points", "an array of shape (n, 2), n >= 2", arr.shape)
+            if not np.all(np.isfinite(arr)):
+                raise OptionsError("initial_control_points", "finite coordinates", cp)
+            if len(arr) < d + 1 and len(arr) != 2:
+                raise OptionsError("initial_control_points", f"at least degree + 1 = {d + 1} points", len(arr))
+            # stored as nested tuples: hashable, and JSON-friendly in the result's options
+            object.__setattr__(self, "initial_control_points", tuple((float(x), float(y)) for x, y in arr))
+
+
+@dataclass(frozen=True)
+class GraphRefineOptions:
+    """Options of method ``graph+refine``.
+
+    Attributes
+    ----------
+    refine : RefineOptions
+    """
+
+    refine: RefineOptions = field(default_factory=RefineOptions)
+
+    def __post_init__(self):
+        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
+
+
+# ---------------------------------------------------------------------------------------------
+# homotopy classes
+# ---------------------------------------------------------------------------------------------
+
+
+def _representatives(scenario: Scenario) -> np.ndarray:
+    """One interior point per obstacle ``(n_obs, 2)``: circle centres, a polygon's first ear
+    triangle's centroid (inside even a non-convex polygon)."""
+    from .refine import convex_pieces
+    from .world import Circle
+
+    pts = []
+    for o in scenario.world.obstacles:
+        if isinstance(o, Circle):
+            pts.append(o.center)
+        else:
+            pts.append(convex_pieces(o)[0].mean(axis=0))
+    return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+
+def homotopy_signature(path: np.ndarray, scenario: Scenario, reps: np.ndarray | None = None) -> tuple[int, ...]:
+    """Integer winding signature of a path relative to the straight line start -> goal.
+
+    For each obstacle's representative point ``c`` the angle the path sweeps around ``c`` minus the
+    angle the straight line sweeps is ``2 pi`` times the winding number of the closed loop
+    (path, then the line backwards) around ``c``: an integer. Paths with equal signatures are
+    homotopic in the plane punctured at the representatives; two paths passing on different sides
+    of an obstacle differ in its entry.
+
+    Parameters
+    ----------
+    path : ndarray (m, 2)
+        A polyline from start to goal.
+    scenario : Scenario
+    reps : ndarray (n_obs, 2), optional
+        Precomputed representatives.
+
+    Returns
+    -------
+    tuple of int, length n_obs
+    """
+    if reps is None:
+        reps = _representatives(scenario)
+    if not len(reps):
+        return ()
+    path = np.asarray(path, dtype=float)
+    line = np.array([scenario.start, scenario.goal], dtype=float)
+
+    def swept(poly):
+        d = poly[None, :, :] - reps[:, None, :]
+        ang = np.arctan2(d[..., 1], d[..., 0])
+        step = np.diff(ang, axis=1)
+        step = (step + np.pi) % (2 * np.pi) - np.pi
+        return step.sum(axis=1)
+
+    w = (swept(path) - swept(line)) / (2 * np.pi)
+    return tuple(int(v) for v in np.rint(w))
+
+
+def distinct_candidates(outcome, scenario: Scenario, k: int, n_samples: int = 200) -> list[np.ndarray]:
+    """The best point sets of up to ``k`` distinct homotopy classes among the PSO's solutions.
+
+    The global best comes first, then the particles' personal bests in order of cost; a point set
+    is kept only if its curve's :func:`homotopy_signature` is new.
+
+    Returns
+    -------
+    list of ndarray (n_points, 2)
+    """
+    cands = [np.asarray(outcome.best_points)]
+    if k > 1:
+        order = np.argsort(outcome.personal_best_costs, kind="stable")
+        cands += [np.asarray(outcome.personal_best_points[i]) for i in order]
+    reps = _representatives(scenario)
+    sample = outcome.family.sample_matrix(n_samples)
+    seen: set = set()
+    out: list[np.ndarray] = []
+    for pts in cands:
+        sig = homotopy_signature(sample @ pts, scenario, reps)
+        if sig in seen:
+            continue
+        seen.add(sig)
+        out.append(pts)
+        if len(out) >= k:
+            break
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers
+# ---------------------------------------------------------------------------------------------
+
+
+def _remaining(deadline: float | None) -> float | None:
+    return None if deadline is None else deadline - time.perf_counter()
+
+
+def _refine_metrics(out: RefineOutcome) -> dict[str, Any]:
+    return {
+        "ipopt_iterations": out.ipopt_iterations,
+        "ipopt_status": out.ipopt_status,
+        "n_control_points": out.n_control_points,
+        "n_samples": out.n_samples,
+        "refine_rounds": out.rounds,
+        "refine_margin": out.margin,
+        "nlp_builds": out.n_builds,
+    }
+
+
+def _refine_timings(out: RefineOutcome) -> dict[str, float]:
+    t = out.timings
+    return {"nlp_build": t.get("nlp_build", 0.0), "solve": t.get("solve", 0.0),
+            "certify": t.get("certify", 0.0), "refine_setup": t.get("setup", 0.0)}
+
+
+def _oracle_verdict(scenario: Scenario) -> str | None:
+    """``"unreachable"`` (or another unsolved status) when the exact oracle proves it, else ``None``."""
+    from .oracle import cached_shortest_path, supports
+
+    if not supports(scenario):
+        return None
+    res = cached_shortest_path(scenario)
+    return res.status if not res.solved else None
+
+
+def _graph_warm_start(scenario: Scenario) -> tuple[np.ndarray | None, float, str | None]:
+    """The oracle's shortest path as a warm start: ``(polyline or None, seconds, status if unsolved)``."""
+    from .oracle import cached_shortest_path, supports
+
+    if not supports(scenario):
+        return None, 0.0, None
+    t0 = time.perf_counter()
+    res = cached_shortest_path(scenario)
+    seconds = time.perf_counter() - t0
+    if not res.solved:
+        return None, seconds, res.status
+    return np.asarray(res.path), seconds, None
+
+
+def _refine_result(scenario: Scenario, method: str, out: RefineOutcome, options, extra_timings=None,
+                   message: str = "", status: Status | None = None) -> PlanResult:
+    """Certified :class:`PlanResult` of a refinement outcome."""
+    timings = dict(extra_timings or {})
+    timings.update(_refine_timings(out))
+    if out.curve is None:
+        return finish(scenario, method, status=status or Status.FAILED, message=message or out.message,
+                      timings=timings, options=options, metrics=_refine_metrics(out),
+                      history={"refine": out.history})
+    t1 = time.perf_counter()
+    res = finish(scenario, method, curve=out.curve, status=status, message=message or out.message,
+                 timings=timings, options=options, metrics=_refine_metrics(out), history={"refine": out.history})
+    res.timings["certify"] = res.timings.get("certify", 0.0) + time.perf_counter() - t1
+    return res
+
+
+# ---------------------------------------------------------------------------------------------
+# methods
+# ---------------------------------------------------------------------------------------------
+
+
+@register_method("hybrid", HybridOptions, randomised=True,
+                 description="PSO over B-spline control points, then CasADi/IPOPT refinement on a finer spline, certified")
+def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
+               callback=None) -> PlanResult:
+    """Run method ``hybrid``: PSO -> refine (best of ``multistart`` homotopy classes) -> certify.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    options : HybridOptions
+    seed : int
+        Seed of the PSO (the refinement is deterministic).
+    time_limit : float, optional
+        Seconds; the PSO may use 60 % of it, IPOPT is stopped at the deadline.
+    callback : callable, optional
+        Passed to the PSO: ``callback(iteration, best_cost)``.
+
+    Returns
+    -------
+    PlanResult
+        ``stages["pso"]`` and ``stages["refine"]`` hold the stages' own results.
+    """
+    options = coerce_options(HybridOptions, options)
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    s = search(scenario, options.pso, seed=seed,
+               time_limit=None if time_limit is None else PSO_TIME_SHARE * time_limit, callback=callback)
+    pso_res = outcome_result(scenario, "pso", options.pso, seed, s)
+    cands = distinct_candidates(s, scenario, options.multistart)
+    graph_path, t_graph, verdict = None, 0.0, None
+    if options.fallback == "graph" and not pso_res.feasible:
+        graph_path, t_graph, verdict = _graph_warm_start(scenario)
+        if verdict == "unreachable":
+            return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE,
+                          message="the exact oracle proves the goal unreachable",
+                          timings={"pso": s.seconds, "graph": t_graph}, history={"best_cost": s.history.get("best_cost", [])},
+                          seed=seed, options=options, stages={"pso": pso_res},
+                          metrics={"pso_length": pso_res.length, "pso_feasible": False, "fallback": "graph"})
+
+    outs: list[RefineOutcome] = []
+    # a PSO path that collides even at its samples is a poor warm start when the exact route is at hand
+    pso_starts = [] if (graph_path is not None and s.best_violation > 0) else cands
+    for pts in pso_starts:
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+        outs.append(refine(scenario, s.family.curve(pts), options.refine, deadline=deadline))
+    used_fallback = False
+    if graph_path is not None and not any(o.certified for o in outs):
+        if deadline is None or time.perf_counter() < deadline:
+            outs.append(refine(scenario, graph_path, options.refine, deadline=deadline))
+            used_fallback = True
+    timed_out = deadline is not None and time.perf_counter() >= deadline
+    certified = [o for o in outs if o.certified]
+    best = min(certified, key=lambda o: o.length) if certified else None
+    # the outcome reported as "the refinement": the winner, else the first candidate's attempt
+    shown = best if best is not None else (outs[0] if outs else None)
+
+    timings = {"pso": s.seconds, "nlp_build": 0.0, "solve": 0.0, "certify": 0.0, "refine_setup": 0.0}
+    if t_graph:
+        timings["graph"] = t_graph
+    for o in outs:
+        for k, v in _refine_timings(o).items():
+            timings[k] += v
+    timings["certify"] += pso_res.timings.get("certify", 0.0)
+    metrics: dict[str, Any] = {
+        "pso_length": pso_res.length,
+        "pso_feasible": pso_res.feasible,
+        "multistart_candidates": len(cands),
+        "refined_candidates": len(outs),
+        "certified_candidates": len(certified),
+        "ipopt_iterations": sum(o.ipopt_iterations for o in outs),
+        "fallback": "graph" if used_fallback else None,
+    }
+    if shown is not None:
+        metrics.update({k: v for k, v in _refine_metrics(shown).items() if k != "ipopt_iterations"})
+        metrics["refined_length"] = shown.length
+    else:
+        metrics.update({"ipopt_status": "not_run", "n_control_points": 0, "n_samples": 0, "refine_rounds": 0})
+    history = {"best_cost": list(s.history.get("best_cost", [])),
+               "refine": [o.history for o in outs]}
+    common = dict(timings=timings, history=history, seed=seed, options=options, metrics=metrics)
+
+    use_refined = best is not None and (not pso_res.feasible or best.length <= pso_res.length)
+    if use_refined:
+        t1 = time.perf_counter()
+        msg = f"PSO ({s.nit} iterations) then IPOPT ({best.ipopt_status}, {best.rounds} round(s))"
+        if used_fallback and best is outs[-1]:
+            msg = (f"PSO ({s.nit} iterations) found no collision-free path; the exact tangent-graph path "
+                   f"was refined instead (IPOPT {best.ipopt_status}, {best.rounds} round(s))")
+        if len(cands) > 1:
+            msg += f"; best of {len(certified)} certified refinements of {len(cands)} homotopy classes"
+        final = finish(scenario, "hybrid", curve=best.curve, message=msg, **common)
+        final.timings["certify"] += time.perf_counter() - t1
+        ref_stage = dataclasses.replace(
+            final, method="refine", stages={}, message=best.message, seed=None,
+            timings=_refine_timings(best), metrics={**final.metrics, **_refine_metrics(best)},
+            history={"refine": best.history}, options=dataclasses.asdict(options.refine),
+        )
+        final.stages = {"pso": pso_res, "refine": ref_stage}
+        return final
+
+    # the refinement did not give a better certified path
+    if shown is not None:
+        ref_stage = _refine_result(scenario, "refine", shown, options.refine)
+    else:
+        ref_stage = finish(scenario, "refine", status=Status.TIMEOUT if timed_out else Status.FAILED,
+                           message="no refinement ran (time limit)" if timed_out else "no refinement ran",
+                           options=options.refine)
+    stages = {"pso": pso_res, "refine": ref_stage}
+    if best is not None:
+        why = f"the refined path ({best.length:.6g}) is longer than the certified PSO path ({pso_res.length:.6g})"
+    elif shown is not None:
+        why = f"the refinement was not certified ({shown.message}; IPOPT: {shown.ipopt_status})"
+    else:
+        why = "no refinement ran" + (" (time limit)" if timed_out else "")
+    if pso_res.feasible:
+        final = finish(scenario, "hybrid", curve=pso_res.curve, message=f"{why}; returning the certified PSO path",
+                       stages=stages, **common)
+        return final
+    # neither stage is certified: report the better-looking uncertified curve, never as feasible
+    verdict = verdict or _oracle_verdict(scenario)
+    if verdict == "unreachable":
+        status, note = Status.INFEASIBLE, "the exact oracle proves the goal unreachable"
+    elif timed_out:
+        status, note = Status.TIMEOUT, "the time limit ran out"
+    else:
+        status, note = None, "no certified path found"
+    curve = shown.curve if shown is not None and shown.curve is not None else pso_res.curve
+    return finish(scenario, "hybrid", curve=curve, status=status, message=f"{why}; {note}",
+                  stages=stages, **common)
+
+
+@register_method("refine", RefineMethodOptions, randomised=False,
+                 description="CasADi/IPOPT refinement of a given initial B-spline (default: the straight line), certified")
+def run_refine(scenario: Scenario, options: RefineMethodOptions, *, seed=None, time_limit: float | None = None,
+               callback=None) -> PlanResult:
+    """Run method ``refine`` on ``options.initial_control_points`` (default: the straight line).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    options : RefineMethodOptions
+    seed : None
+        Unused (the method is deterministic).
+    time_limit : float, optional
+    callback : None
+        Unused.
+    """
+    options = coerce_options(RefineMethodOptions, options)
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
+    if options.initial_control_points is None:
+        initial: Any = np.array([scenario.start, scenario.goal], dtype=float)
+    else:
+        cp = np.array(options.initial_control_points, dtype=float)
+        cp[0], cp[-1] = scenario.start, scenario.goal
+        initial = BSplineCurve.clamped(cp, min(options.degree, len(cp) - 1))
+    out = refine(scenario, initial, options.refine, deadline=deadline)
+    status = Status.TIMEOUT if (not out.certified and deadline is not None and time.perf_counter() >= deadline) else None
+    if not out.certified and status is None and _oracle_verdict(scenario) == "unreachable":
+        status = Status.INFEASIBLE
+    return _refine_result(scenario, "refine", out, options, status=status)
+
+
+@register_method("graph+refine", GraphRefineOptions, randomised=False,
+                 description="the exact tangent-graph shortest path, fitted by a B-spline and refined by IPOPT, certified")
+def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=None, time_limit: float | None = None,
+                     callback=None) -> PlanResult:
+    """Run method ``graph+refine``: the oracle's shortest path, fitted and refined.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    options : GraphRefineOptions
+    seed, callback : None
+        Unused.
+    time_limit : float, optional
+    """
+    options = coerce_options(GraphRefineOptions, options)
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    try:
+        from .oracle import shortest_path, supports
+    except ImportError:
+        return finish(scenario, "graph+refine", status=Status.FAILED, message="the oracle is not available",
+                      options=options)
+    if not supports(scenario):
+        return finish(scenario, "graph+refine", status=Status.FAILED,
+                      message="the oracle does not support this world", options=options)
+    orc = shortest_path(scenario)
+    t_graph = time.perf_counter() - t0
+    if orc.status != "solved":
+        status = Status.INFEASIBLE if orc.status == "unreachable" else Status.INVALID_QUERY
+        return finish(scenario, "graph+refine", status=status, message=f"oracle: {orc.message}",
+                      timings={"graph": t_graph}, options=options)
+    graph_res = finish(scenario, "graph", path=orc.path, message=orc.message, timings={"graph": t_graph})
+    out = refine(scenario, np.asarray(orc.path), options.refine, deadline=deadline)
+    status = Status.TIMEOUT if (not out.certified and deadline is not None and time.perf_counter() >= deadline) else None
+    res = _refine_result(scenario, "graph+refine", out, options, extra_timings={"graph": t_graph}, status=status,
+                         message=f"oracle path ({orc.length:.6g}) refined: {out.message}")
+    res.metrics["graph_length"] = orc.length
+    res.stages = {"graph": graph_res}
+    return res

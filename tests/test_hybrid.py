@@ -1,0 +1,228 @@
+"""Tests of the composite methods ``hybrid``, ``refine`` and ``graph+refine``."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import hybridplan.hybrid as H
+from hybridplan import refine as R
+from hybridplan.builtins import load_builtin, random_scenario
+from hybridplan.certify import certify_curve
+from hybridplan.errors import OptionsError
+from hybridplan.planner import plan
+from hybridplan.result import Status
+from hybridplan.scenario import Scenario
+from hybridplan.world import Circle, World
+
+BUILTINS = ["yarpiz", "seed-env1", "seed-env2", "seed-env3"]
+TIMINGS = ("pso", "nlp_build", "solve", "certify", "total")
+METRICS = ("ipopt_iterations", "ipopt_status", "n_control_points", "n_samples", "refine_rounds")
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_hybrid_builtin_certified_and_not_longer_than_pso(name):
+    res = plan(name, "hybrid", seed=1)
+    assert res.feasible and res.status == Status.SOLVED, res.message
+    assert certify_curve(res.curve, load_builtin(name).world).feasible
+    pso = res.stages["pso"]
+    assert pso.method == "pso" and res.stages["refine"].method == "refine"
+    if pso.feasible:
+        assert res.length <= pso.length + 1e-9
+    for k in TIMINGS:
+        assert k in res.timings
+    for k in METRICS:
+        assert k in res.metrics
+    if res.metrics.get("gap_pct") is not None:
+        assert res.metrics["gap_pct"] < 3.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_hybrid_random_world(seed):
+    scen = random_scenario(25, seed=seed, radius_range=(2.0, 5.0))
+    res = plan(scen, "hybrid", seed=seed)
+    assert res.feasible, res.message
+    if res.stages["pso"].feasible:
+        assert res.length <= res.stages["pso"].length + 1e-9
+
+
+def test_same_seed_same_result():
+    a = plan("seed-env2", "hybrid", seed=7)
+    b = plan("seed-env2", "hybrid", seed=7)
+    np.testing.assert_array_equal(a.curve.control_points, b.curve.control_points)
+    assert a.length == b.length and a.feasible == b.feasible
+    assert a.metrics["ipopt_iterations"] == b.metrics["ipopt_iterations"]
+
+
+def test_walled_off_goal_infeasible():
+    wall = tuple(Circle((10.0, float(y)), 0.8) for y in range(0, 21))
+    scen = Scenario("walled", World((0.0, 0.0, 20.0, 20.0), wall), (3.0, 10.0), (17.0, 10.0))
+    for method, kw in (("hybrid", {"seed": 0}), ("refine", {}), ("graph+refine", {})):
+        res = plan(scen, method, optimality_gap=False, **kw)
+        assert not res.feasible, method
+        assert res.status != Status.SOLVED
+        if method == "graph+refine" or _has_oracle():
+            # with the exact oracle available, "no path exists" is proved and reported as such
+            assert res.status == Status.INFEASIBLE, (method, res.status, res.message)
+
+
+def _has_oracle() -> bool:
+    try:
+        import hybridplan.oracle  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def test_single_disk_gap_closed_form():
+    r, d = 2.0, 8.0
+    scen = Scenario("disk", World((0.0, 0.0, 20.0, 20.0), (Circle((10.0, 10.0), r),)), (2.0, 10.0), (18.0, 10.0))
+    exact = 2.0 * math.sqrt(d * d - r * r) + r * (math.pi - 2.0 * math.acos(r / d))
+    res = plan(scen, "hybrid", seed=0)
+    assert res.feasible
+    assert 0.0 <= 100.0 * (res.length / exact - 1.0) < 1.0
+    if res.metrics.get("optimal_length") is not None:
+        assert res.metrics["optimal_length"] == pytest.approx(exact, rel=1e-9)
+
+
+def test_refine_method_default_and_given_initial():
+    scen = load_builtin("seed-env1")
+    res = plan(scen, "refine")
+    assert res.feasible, res.message
+    cps = [(5.0, 5.0), (6.0, 9.0), (11.0, 14.0), (15.0, 15.0)]
+    res2 = plan(scen, "refine", options={"initial_control_points": cps})
+    assert res2.feasible
+    assert res2.options["initial_control_points"] == tuple(cps)
+    assert res2.seed is None
+
+
+def test_graph_refine_close_to_oracle():
+    pytest.importorskip("hybridplan.oracle")
+    res = plan("seed-env2", "graph+refine")
+    assert res.feasible, res.message
+    assert res.metrics["gap_pct"] < 1.0
+    assert "graph" in res.stages
+
+
+def test_curvature_bounded_hybrid():
+    scen = load_builtin("seed-env3").replace(max_curvature=0.7)
+    res = plan(scen, "hybrid", seed=2)
+    assert res.feasible, res.message
+    assert res.certificate.max_curvature <= 0.7
+    u = np.linspace(0.0, 1.0, 20001)
+    assert np.nanmax(np.abs(res.curve.curvature(u))) <= 0.7
+
+
+def test_multistart_never_worse_and_distinct_classes():
+    from hybridplan.global_search import search
+
+    scen = load_builtin("yarpiz")
+    one = plan(scen, "hybrid", seed=3, options={"multistart": 1})
+    three = plan(scen, "hybrid", seed=3, options={"multistart": 3})
+    assert three.feasible
+    assert three.length <= one.length + 1e-9
+    s = search(scen, seed=3)
+    cands = H.distinct_candidates(s, scen, 4)
+    sample = s.family.sample_matrix(200)
+    sigs = [H.homotopy_signature(sample @ c, scen) for c in cands]
+    assert len(set(sigs)) == len(sigs)
+    np.testing.assert_array_equal(cands[0], s.best_points)
+
+
+def test_homotopy_signature_sides_of_disk():
+    scen = Scenario("disk", World((0.0, 0.0, 20.0, 20.0), (Circle((10.0, 10.0), 2.0),)), (2.0, 10.0), (18.0, 10.0))
+    above = np.array([[2, 10], [10, 13], [18, 10]], dtype=float)
+    below = np.array([[2, 10], [10, 7], [18, 10]], dtype=float)
+    above2 = np.array([[2, 10], [6, 14], [14, 14], [18, 10]], dtype=float)
+    assert H.homotopy_signature(above, scen) != H.homotopy_signature(below, scen)
+    assert H.homotopy_signature(above, scen) == H.homotopy_signature(above2, scen)
+
+
+def test_fallback_to_pso_when_refinement_not_certified(monkeypatch):
+    real = H.refine
+
+    def broken(scenario, initial, options, deadline=None):
+        out = real(scenario, initial, options, deadline=deadline)
+        # pretend IPOPT failed: same data, not certified, a curve cutting through the obstacles
+        line = R.BSplineCurve.clamped(np.array([scenario.start, scenario.goal]), 1)
+        return R.RefineOutcome(line, False, None, "Infeasible_Problem_Detected", out.ipopt_iterations, 1,
+                               out.n_control_points, out.n_samples, out.margin, out.warm_start, out.timings,
+                               0, "pretend failure", [])
+
+    monkeypatch.setattr(H, "refine", broken)
+    res = plan("seed-env1", "hybrid", seed=1)
+    pso = res.stages["pso"]
+    assert not res.stages["refine"].feasible
+    if pso.feasible:
+        assert res.feasible
+        np.testing.assert_array_equal(res.curve.control_points, pso.curve.control_points)
+        assert "PSO" in res.message
+    else:
+        assert not res.feasible
+
+
+def test_fallback_when_refined_is_longer(monkeypatch):
+    real = H.refine
+
+    def longer(scenario, initial, options, deadline=None):
+        out = real(scenario, initial, options, deadline=deadline)
+        return R.RefineOutcome(out.curve, True, out.certificate, out.ipopt_status, out.ipopt_iterations, 1,
+                               out.n_control_points, out.n_samples, out.margin, out.warm_start, out.timings,
+                               0, out.message, out.history)
+
+    monkeypatch.setattr(H, "refine", longer)
+    monkeypatch.setattr(R.RefineOutcome, "length", property(lambda self: 1e9))
+    res = plan("seed-env1", "hybrid", seed=1)
+    if res.stages["pso"].feasible:
+        assert res.feasible
+        assert "longer than the certified PSO path" in res.message
+        np.testing.assert_array_equal(res.curve.control_points, res.stages["pso"].curve.control_points)
+
+
+def test_time_limit_honoured():
+    scen = random_scenario(40, seed=3, radius_range=(2.0, 5.0))
+    t0 = time.perf_counter()
+    res = plan(scen, "hybrid", seed=0, time_limit=0.05, optimality_gap=False)
+    elapsed = time.perf_counter() - t0
+    # the PSO and IPOPT stop at the deadline; certification of the answer comes on top
+    assert elapsed < 2.0
+    assert res.status in (Status.SOLVED, Status.APPROXIMATE, Status.TIMEOUT)
+    if res.feasible:
+        assert certify_curve(res.curve, scen.world).feasible
+
+
+@pytest.mark.parametrize(
+    "opts,field",
+    [({"multistart": 0}, "multistart"), ({"multistart": 1.5}, "multistart"), ({"bogus": 1}, "bogus"),
+     ({"refine": {"k_nearest": -1}}, "k_nearest"), ({"refine": 3}, "refine"), ({"pso": {"n_free": -1}}, "n_free")],
+)
+def test_invalid_hybrid_options(opts, field):
+    with pytest.raises(OptionsError) as e:
+        plan("seed-env1", "hybrid", seed=0, options=opts)
+    assert field in str(e.value)
+
+
+def test_invalid_refine_method_options():
+    with pytest.raises(OptionsError):
+        H.RefineMethodOptions(initial_control_points=[[0, 0, 0]])
+    with pytest.raises(OptionsError):
+        H.RefineMethodOptions(initial_control_points=[[0, 0], [float("nan"), 1]])
+    with pytest.raises(OptionsError):
+        H.RefineMethodOptions(degree=0)
+
+
+def test_hybrid_options_accept_dicts():
+    o = H.HybridOptions(pso={"n_free": 4}, refine={"n_ctrl": 32}, multistart=2)
+    assert o.pso.n_free == 4 and o.refine.n_ctrl == 32
+
+
+def test_casadi_not_imported_by_package_import():
+    import subprocess
+    import sys
+
+    code = "import sys, hybridplan, hybridplan.methods, hybridplan.refine; print('casadi' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
