@@ -24,7 +24,8 @@ def test_notebook_executes(path, tmp_path):
         if cell.cell_type == "code":
             assert not cell.get("outputs"), f"{path.name} is committed with outputs"
     env_backend = os.environ.get("MPLBACKEND")
-    os.environ["MPLBACKEND"] = "Agg"
+    # figures render as notebook outputs (headless), as they do for a user
+    os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
     try:
         client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                                          resources={"metadata": {"path": str(tmp_path)}})

@@ -29,7 +29,7 @@ column                        type      meaning
                                         oracle) is *not* part of ``time_total``.
 ``min_clearance``             float     smallest distance of the path to an obstacle, m
 ``max_curvature``             float     1/m (empty for polylines)
-``curvature_integral``        float     integral of ``|kappa|`` along the path, rad
+``curvature_integral``        float     ``integral kappa^2 ds`` along the curve, 1/m (empty for polylines)
 ``max_turning_angle``         float     rad
 ``total_turning_angle``       float     rad
 ``iterations``                int       solver iterations: ``metrics["ipopt_iterations"]`` where
