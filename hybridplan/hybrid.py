@@ -70,7 +70,7 @@ class HybridOptions:
         PSO solutions of distinct homotopy classes to refine (the best of each class, by PSO cost);
         the shortest certified refinement wins.
     fallback : {"graph", "none"}, default "graph"
-        What seeds the refinement when the PSO finds no collision-free path (dense worlds, narrow
+        What seeds the refinement when the PSO finds no certified path (dense worlds, narrow
         passages: three free control points cannot thread them): ``"graph"`` refines the exact
         tangent-graph path instead (circle and polygon worlds; the oracle also proves a walled-off
         goal unreachable at once), ``"none"`` refines the colliding PSO path and hopes.
@@ -151,16 +151,21 @@ class GraphRefineOptions:
 
 
 def _representatives(scenario: Scenario) -> np.ndarray:
-    """One interior point per obstacle ``(n_obs, 2)``: circle centres, a polygon's first ear
-    triangle's centroid (inside even a non-convex polygon)."""
+    """One interior point per circle or polygon ``(n, 2)``: circle centres, a polygon's first ear
+    triangle's centroid (inside even a non-convex polygon).
+
+    Occupancy grids get none: a grid is one obstacle of many connected pieces, and a single
+    puncture point would not tell the sides of its walls apart, so homotopy classes are told apart
+    by the circles and polygons only.
+    """
     from .refine import convex_pieces
-    from .world import Circle
+    from .world import Circle, Polygon
 
     pts = []
     for o in scenario.world.obstacles:
         if isinstance(o, Circle):
             pts.append(o.center)
-        else:
+        elif isinstance(o, Polygon):
             pts.append(convex_pieces(o)[0].mean(axis=0))
     return np.asarray(pts, dtype=float).reshape(-1, 2)
 
@@ -345,8 +350,9 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
                           metrics={"pso_length": pso_res.length, "pso_feasible": False, "fallback": "graph"})
 
     outs: list[RefineOutcome] = []
-    # a PSO path that collides even at its samples is a poor warm start when the exact route is at hand
-    pso_starts = [] if (graph_path is not None and s.best_violation > 0) else cands
+    # an uncertified PSO path (it grazes or clips obstacles between its samples, typically in dense
+    # worlds) is a slow warm start for a local method: with the exact route at hand, refine that
+    pso_starts = [] if graph_path is not None else cands
     for pts in pso_starts:
         if deadline is not None and time.perf_counter() >= deadline:
             break
@@ -392,7 +398,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         t1 = time.perf_counter()
         msg = f"PSO ({s.nit} iterations) then IPOPT ({best.ipopt_status}, {best.rounds} round(s))"
         if used_fallback and best is outs[-1]:
-            msg = (f"PSO ({s.nit} iterations) found no collision-free path; the exact tangent-graph path "
+            msg = (f"PSO ({s.nit} iterations) found no certified path; the exact tangent-graph path "
                    f"was refined instead (IPOPT {best.ipopt_status}, {best.rounds} round(s))")
         if len(cands) > 1:
             msg += f"; best of {len(certified)} certified refinements of {len(cands)} homotopy classes"
