@@ -62,6 +62,7 @@ from .errors import ScenarioError
 __all__ = [
     "OccupancyGrid",
     "MovingAIQuery",
+    "MOVINGAI_REFERENCE_KIND",
     "load_map",
     "load_ros_map",
     "load_movingai_map",
@@ -80,6 +81,9 @@ __all__ = [
 ]
 
 _SQRT2 = math.sqrt(2.0)
+
+#: ``Scenario.reference_kind`` of the scenarios :func:`load_movingai_scen` makes
+MOVINGAI_REFERENCE_KIND = "movingai 8-connected grid length"
 
 #: bound, in cells, on ``|field - signed_distance|`` at the cell centres: ``(sqrt(2) - 1) / 2``
 SMOOTH_CENTRE_ERROR = (_SQRT2 - 1.0) / 2.0
@@ -1105,7 +1109,10 @@ def load_movingai_scen(path: str | Path, map_path: str | Path | None = None, *, 
     Returns
     -------
     list of MovingAIQuery
-        Start and goal at cell centres (see :func:`load_movingai_map` for the coordinates).
+        Start and goal at cell centres (see :func:`load_movingai_map` for the coordinates). Each
+        scenario's ``reference_length`` is the file's optimal length (``reference_kind``
+        :data:`MOVINGAI_REFERENCE_KIND`: an 8-connected grid length, which a continuous path may
+        beat, so it is not an ``optimal_length``).
     """
     from .scenario import Scenario
     from .world import World
@@ -1153,7 +1160,11 @@ def load_movingai_scen(path: str | Path, map_path: str | Path | None = None, *, 
         start = (sx + 0.5, ny - sy - 0.5)
         goal = (gx + 0.5, ny - gy - 0.5)
         world = World((0.0, 0.0, float(nx), float(ny)), (grid,))
-        scen = Scenario(name=f"{Path(name).stem}-{idx}", world=world, start=start, goal=goal, clearance=clearance)
+        # the published length is that of the best 8-connected grid path (octile moves between cell
+        # centres, no corner cutting): a reference, not the optimum of the continuous problem
+        scen = Scenario(name=f"{Path(name).stem}-{idx}", world=world, start=start, goal=goal, clearance=clearance,
+                        reference_length=opt if math.isfinite(opt) and opt > 0 else None,
+                        reference_kind=MOVINGAI_REFERENCE_KIND)
         out.append(MovingAIQuery(scen, bucket, opt, name, idx))
     return out
 

@@ -12,7 +12,9 @@
 ``graph+refine``
     Refinement of the exact oracle's shortest path (:mod:`hybridplan.oracle`): a spline fitted to
     the polyline of tangent segments and arcs, then smoothed and certified. With a curvature bound
-    this is the oracle's homotopy class made drivable.
+    this is the oracle's homotopy class made drivable. On worlds the oracle does not support
+    (occupancy grids, also mixed with circles and polygons) the lattice search of
+    :mod:`hybridplan.grid_search` gives the path instead (a warm start, not an optimum).
 """
 
 from __future__ import annotations
@@ -71,9 +73,14 @@ class HybridOptions:
         the shortest certified refinement wins.
     fallback : {"graph", "none"}, default "graph"
         What seeds the refinement when the PSO finds no certified path (dense worlds, narrow
-        passages: three free control points cannot thread them): ``"graph"`` refines the exact
-        tangent-graph path instead (circle and polygon worlds; the oracle also proves a walled-off
-        goal unreachable at once), ``"none"`` refines the colliding PSO path and hopes.
+        passages, doors and aisles: three free control points cannot thread them): ``"graph"``
+        refines the exact tangent-graph path instead on circle and polygon worlds (the oracle also
+        proves a walled-off goal unreachable at once), and on worlds with occupancy grids (which
+        the oracle does not support) the shortcut lattice path of
+        :func:`hybridplan.grid_search.grid_search`; that search proves a goal unreachable only when
+        start and goal are separated even in its over-approximation of the free space, and
+        otherwise reports "no path found on the search grid" (the result is then ``APPROXIMATE`` or
+        ``FAILED``, never ``INFEASIBLE``). ``"none"`` refines the colliding PSO path and hopes.
     """
 
     pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)
@@ -276,17 +283,39 @@ def _oracle_verdict(scenario: Scenario) -> str | None:
 
 
 def _graph_warm_start(scenario: Scenario) -> tuple[np.ndarray | None, float, str | None]:
-    """The oracle's shortest path as a warm start: ``(polyline or None, seconds, status if unsolved)``."""
+    """The oracle's shortest path as a warm start: ``(polyline or None, seconds, status if unsolved)``.
+
+    Worlds the oracle does not support (occupancy grids) get the shortcut lattice path of
+    :func:`~hybridplan.grid_search.grid_search`; its status ``"unreachable"`` is a proof,
+    ``"not_found"`` is not.
+    """
     from .oracle import cached_shortest_path, supports
 
     if not supports(scenario):
-        return None, 0.0, None
+        from .grid_search import grid_search
+
+        gs = grid_search(scenario)
+        return (np.asarray(gs.path) if gs.solved else None), gs.seconds, (None if gs.solved else gs.status)
     t0 = time.perf_counter()
     res = cached_shortest_path(scenario)
     seconds = time.perf_counter() - t0
     if not res.solved:
         return None, seconds, res.status
     return np.asarray(res.path), seconds, None
+
+
+#: why a goal is unreachable, by whether the exact oracle supports the world
+_UNREACHABLE = {
+    True: "the exact oracle proves the goal unreachable",
+    False: "the grid search proves the goal unreachable (start and goal are separated even in its "
+           "over-approximation of the free space)",
+}
+
+
+def _supported(scenario: Scenario) -> bool:
+    from .oracle import supports
+
+    return bool(supports(scenario))
 
 
 def _refine_result(scenario: Scenario, method: str, out: RefineOutcome, options, extra_timings=None,
@@ -344,7 +373,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         graph_path, t_graph, verdict = _graph_warm_start(scenario)
         if verdict == "unreachable":
             return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE,
-                          message="the exact oracle proves the goal unreachable",
+                          message=_UNREACHABLE[_supported(scenario)],
                           timings={"pso": s.seconds, "graph": t_graph}, history={"best_cost": s.history.get("best_cost", [])},
                           seed=seed, options=options, stages={"pso": pso_res},
                           metrics={"pso_length": pso_res.length, "pso_feasible": False, "fallback": "graph"})
@@ -398,7 +427,8 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         t1 = time.perf_counter()
         msg = f"PSO ({s.nit} iterations) then IPOPT ({best.ipopt_status}, {best.rounds} round(s))"
         if used_fallback and best is outs[-1]:
-            msg = (f"PSO ({s.nit} iterations) found no certified path; the exact tangent-graph path "
+            what = "the exact tangent-graph path" if _supported(scenario) else "the shortcut grid-search path"
+            msg = (f"PSO ({s.nit} iterations) found no certified path; {what} "
                    f"was refined instead (IPOPT {best.ipopt_status}, {best.rounds} round(s))")
         if len(cands) > 1:
             msg += f"; best of {len(certified)} certified refinements of {len(cands)} homotopy classes"
@@ -433,9 +463,12 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     # neither stage is certified: report the better-looking uncertified curve, never as feasible
     verdict = verdict or _oracle_verdict(scenario)
     if verdict == "unreachable":
-        status, note = Status.INFEASIBLE, "the exact oracle proves the goal unreachable"
+        status, note = Status.INFEASIBLE, _UNREACHABLE[_supported(scenario)]
     elif timed_out:
         status, note = Status.TIMEOUT, "the time limit ran out"
+    elif verdict == "not_found":
+        # the lattice's margins may close a passage the continuous problem has: no proof
+        status, note = None, "no certified path found (no path found on the search grid either; not a proof)"
     else:
         status, note = None, "no certified path found"
     curve = shown.curve if shown is not None and shown.curve is not None else pso_res.curve
@@ -480,6 +513,10 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
                      callback=None) -> PlanResult:
     """Run method ``graph+refine``: the oracle's shortest path, fitted and refined.
 
+    On worlds the oracle does not support (occupancy grids) the shortcut lattice path of
+    :func:`hybridplan.grid_search.grid_search` is refined instead; ``INFEASIBLE`` only when that
+    search proves the goal unreachable, ``FAILED`` when it merely finds no path on its lattice.
+
     Parameters
     ----------
     scenario : Scenario
@@ -497,8 +534,7 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
         return finish(scenario, "graph+refine", status=Status.FAILED, message="the oracle is not available",
                       options=options)
     if not supports(scenario):
-        return finish(scenario, "graph+refine", status=Status.FAILED,
-                      message="the oracle does not support this world", options=options)
+        return _grid_graph_refine(scenario, options, t0, deadline)
     orc = shortest_path(scenario)
     t_graph = time.perf_counter() - t0
     if orc.status != "solved":
@@ -511,5 +547,27 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
     res = _refine_result(scenario, "graph+refine", out, options, extra_timings={"graph": t_graph}, status=status,
                          message=f"oracle path ({orc.length:.6g}) refined: {out.message}")
     res.metrics["graph_length"] = orc.length
+    res.stages = {"graph": graph_res}
+    return res
+
+
+def _grid_graph_refine(scenario: Scenario, options: GraphRefineOptions, t0: float, deadline: float | None) -> PlanResult:
+    """``graph+refine`` on a world with occupancy grids: the grid search's path, refined."""
+    from .grid_search import grid_search
+
+    gs = grid_search(scenario)
+    t_graph = time.perf_counter() - t0
+    metrics = {"graph_cell_size": gs.cell_size, "graph_margin": gs.margin, "graph_nodes": gs.n_nodes}
+    if not gs.solved:
+        status = Status.INFEASIBLE if gs.status == "unreachable" else Status.FAILED
+        return finish(scenario, "graph+refine", status=status, message=f"grid search: {gs.message}",
+                      timings={"graph": t_graph}, options=options, metrics=metrics)
+    graph_res = finish(scenario, "graph", path=gs.path, message=gs.message, timings={"graph": t_graph})
+    out = refine(scenario, np.asarray(gs.path), options.refine, deadline=deadline)
+    status = Status.TIMEOUT if (not out.certified and deadline is not None and time.perf_counter() >= deadline) else None
+    res = _refine_result(scenario, "graph+refine", out, options, extra_timings={"graph": t_graph}, status=status,
+                         message=f"grid-search path ({gs.length:.6g}, a warm start, not an optimum) refined: {out.message}")
+    res.metrics.update(metrics)
+    res.metrics["graph_length"] = gs.length
     res.stages = {"graph": graph_res}
     return res

@@ -86,6 +86,11 @@ def plan(
         Progress callback; its arguments depend on the method (PSO: ``callback(iteration, best_cost)``).
     optimality_gap : bool
         Add ``optimal_length`` and ``gap_pct`` to the metrics where the exact oracle applies.
+        Where it does not (occupancy grids) but the scenario has a ``reference_length`` (e.g. a
+        MovingAI query), add ``reference_length``, ``reference_kind`` and ``reference_gap_pct``
+        instead and leave ``optimal_length`` / ``gap_pct`` ``None``: a MovingAI length is that of
+        the best 8-connected grid path, not an optimum of the continuous problem (a continuous
+        path can be shorter, so the reference gap may be negative).
 
     Returns
     -------
@@ -115,4 +120,13 @@ def plan(
         result.timings["oracle"] = time.perf_counter() - t1
         result.metrics["optimal_length"] = opt
         result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and math.isfinite(result.length) else None
+        ref = scen.reference_length
+        if opt is None and ref is not None:
+            from .oracle import supports
+
+            if not supports(scen):
+                result.metrics["reference_length"] = float(ref)
+                result.metrics["reference_kind"] = scen.reference_kind
+                result.metrics["reference_gap_pct"] = (gap_pct(result.length, ref)
+                                                       if math.isfinite(result.length) else None)
     return result

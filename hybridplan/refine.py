@@ -35,6 +35,14 @@ Constraints (see :class:`RefineOptions`)
       piece. The smooth lower bound ``LSE_alpha(z) - log(E) / alpha <= max_e z_e`` is required to be
       at least ``clearance + margin``, which implies the true clearance. (With ``clearance > 0`` the
       offset piece has mitred rather than round corners: conservative near vertices.)
+    * occupancy grids: ``sdf(p) >= clearance + margin + 1.0 r`` at every inner sample, ``sdf`` the
+      interpolating bicubic spline of the grid's distance field (:meth:`OccupancyGrid.field`, the
+      spline of ``smooth_distance``; fitted by FITPACK and handed to ``casadi.Function.bspline``,
+      since CasADi's own ``interpolant`` fit takes minutes on 1000 x 1000 samples). ``1.0 r``
+      (``r`` the resolution) is the field's error bound :data:`~hybridplan.grid.SMOOTH_CUBIC_ERROR`,
+      so the exact clearance the certificate checks holds at the samples. The field covers the
+      world's bounds when that is at most :data:`FULL_FIELD_SAMPLES` samples, else a crop around
+      the warm start (:func:`_grid_crop`); the control points are boxed into it;
     * each sample is constrained only by its ``k_nearest`` nearest circles and ``k_polygon``
       nearest polygon pieces (a cKDTree over circle centres), padded with inactive dummies, so the
       NLP grows linearly with the number of samples, not with the number of obstacles. After a
@@ -65,7 +73,10 @@ Solver cache
     Each NLP is built once per *shape* -- ``(n_ctrl, degree, n_samples, k_nearest, k_polygon,
     piece edges, curvature on/off, start heading on/off, goal heading on/off)`` -- with start, goal,
     obstacle data, margins and weights as parameters, and kept in a module-level cache reused by
-    every later plan (:func:`solver_cache_info`).
+    every later plan (:func:`solver_cache_info`). A grid's field is baked into the NLP, so a shape
+    with grids also carries each grid's identity (occupancy digest, resolution, origin) and crop:
+    one build per map, crop and shape, reused by every query on that map (world centre and
+    diagonal, clearance and margins are parameters).
 
 casadi is imported lazily inside the functions that need it, so ``import hybridplan`` stays cheap.
 """
@@ -82,6 +93,7 @@ from typing import Any
 import numpy as np
 
 from .certify import Certificate, certify_curve
+from .grid import SMOOTH_CUBIC_ERROR
 from .curves import BSplineCurve, basis_matrix, clamped_uniform_knots
 from .errors import OptionsError
 from .scenario import Scenario
@@ -259,7 +271,8 @@ class RefineOutcome:
         Seconds: ``setup`` (fit, active sets), ``nlp_build`` (0 when every solver was cached),
         ``solve`` (IPOPT) and ``certify``.
     n_builds : int
-        NLPs built during this call (0: all solvers came from the cache).
+        NLPs built during this call, counting each occupancy grid's smooth field built for it
+        (0: all solvers and fields came from the cache).
     message : str
         One line on what happened.
     history : list of dict
@@ -439,6 +452,7 @@ class _Shape:
     curvature: bool
     start_heading: bool
     goal_heading: bool
+    grids: tuple = ()  # one _GridField key per occupancy grid: (grid identity, crop)
 
 
 class _Deadline:
@@ -476,6 +490,101 @@ _CACHE: dict[tuple, _Solver] = {}
 _CACHE_LOCK = threading.Lock()
 _STATS = {"builds": 0, "hits": 0}
 
+#: NLPs holding an occupancy grid's field are kept at most this many (they hold the map's spline)
+MAX_GRID_SOLVERS = 16
+#: a grid whose field over the world's bounds has at most this many samples gets one field for the
+#: whole world (one NLP per map and shape, reused by every query); larger maps are cropped
+FULL_FIELD_SAMPLES = 600_000
+#: cropped fields are snapped outward to tiles of this many cells, so that nearby queries share one
+CROP_TILE = 128
+
+
+@dataclass(eq=False)
+class _GridField:
+    """A grid's smooth signed distance over a crop, as a CasADi function callable on SX.
+
+    ``fn`` maps a world point ``(2,)`` to the interpolating bicubic spline of
+    :meth:`OccupancyGrid.field` -- the spline :meth:`OccupancyGrid.smooth_distance` evaluates, so
+    its error bound :data:`~hybridplan.grid.SMOOTH_CUBIC_ERROR` applies. ``lo``/``hi`` are the
+    corners of the crop (world units): the NLP keeps every control point inside, hence (convex
+    hull) the whole curve.
+    """
+
+    key: tuple
+    fn: Any
+    lo: np.ndarray
+    hi: np.ndarray
+    xs_range: tuple[float, float]
+    ys_range: tuple[float, float]
+    resolution: float
+    build_time: float
+
+
+_GRID_FIELDS: dict[tuple, _GridField] = {}
+_GRID_LOCK = threading.Lock()
+
+
+def _grid_identity(grid) -> tuple:
+    return (float(grid.resolution), tuple(grid.origin), tuple(grid.shape), grid._digest)
+
+
+def _grid_crop(grid, world: World, pts: np.ndarray) -> tuple[float, float, float, float]:
+    """The region of ``world`` whose field the NLP of a curve near ``pts`` uses (world units).
+
+    The world's bounds if the field over them is small (:data:`FULL_FIELD_SAMPLES`), so one NLP
+    serves every query on the map; else the bounding box of the initial curve grown by a fifth of
+    its size plus 5 % of the world's diagonal and 10 cells (the refined curve is shorter and stays
+    near its warm start), snapped outward to tiles of :data:`CROP_TILE` cells, within the bounds.
+    """
+    x0, y0, x1, y1 = world.bounds
+    r = grid.resolution
+    if ((x1 - x0) / r + 8) * ((y1 - y0) / r + 8) <= FULL_FIELD_SAMPLES:
+        return (float(x0), float(y0), float(x1), float(y1))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    grow = 0.2 * float(np.max(hi - lo)) + 0.05 * world.size + 10.0 * r
+    lo, hi = lo - grow, hi + grow
+    ox, oy = grid.origin
+    t = CROP_TILE * r
+    bx0 = ox + math.floor((lo[0] - ox) / t) * t
+    by0 = oy + math.floor((lo[1] - oy) / t) * t
+    bx1 = ox + math.ceil((hi[0] - ox) / t) * t
+    by1 = oy + math.ceil((hi[1] - oy) / t) * t
+    return (float(max(x0, bx0)), float(max(y0, by0)), float(min(x1, bx1)), float(min(y1, by1)))
+
+
+def _grid_field(grid, crop: tuple[float, float, float, float]) -> tuple[_GridField, bool]:
+    """The cached :class:`_GridField` of ``grid`` over ``crop`` (built on first use)."""
+    key = (_grid_identity(grid), tuple(round(v, 9) for v in crop))
+    with _GRID_LOCK:
+        hit = _GRID_FIELDS.get(key)
+        if hit is not None:
+            return hit, False
+    import casadi as ca
+    from scipy.interpolate import RectBivariateSpline
+
+    t0 = time.perf_counter()
+    xs, ys, values = grid.field(crop)
+    # CasADi's own interpolant("bspline") fits the same not-a-knot interpolating spline, but its
+    # linear solve scales badly (0.5 s at 200 x 200 samples, minutes at 1000 x 1000); FITPACK's
+    # tensor-product fit takes 0.1 s at 1000 x 1000, and Function.bspline takes its coefficients.
+    spl = RectBivariateSpline(xs, ys, values, kx=3, ky=3, s=0)
+    tx, ty = spl.get_knots()
+    coeffs = np.asarray(spl.get_coeffs()).reshape(len(tx) - 4, len(ty) - 4)
+    bs = ca.Function.bspline("sdf_bspline", [list(map(float, tx)), list(map(float, ty))],
+                             coeffs.ravel(order="F").tolist(), [3, 3], 1)
+    X = ca.MX.sym("p", 2)
+    # an MX BSpline node cannot be expanded into the SX graph of the NLP; "never_inline" makes
+    # it a call node there (its derivatives are B-splines too, built once per field)
+    fn = ca.Function(f"sdf_{len(_GRID_FIELDS)}", [X], [bs(X)], {"never_inline": True})
+    gf = _GridField(key, fn, np.array(crop[:2], dtype=float), np.array(crop[2:], dtype=float),
+                    (float(xs[0]), float(xs[-1])), (float(ys[0]), float(ys[-1])), float(grid.resolution),
+                    time.perf_counter() - t0)
+    with _GRID_LOCK:
+        gf = _GRID_FIELDS.setdefault(key, gf)
+        while len(_GRID_FIELDS) > MAX_GRID_SOLVERS:
+            _GRID_FIELDS.pop(next(iter(_GRID_FIELDS)))
+    return gf, True
+
 
 def solver_cache_info() -> dict[str, Any]:
     """The NLP cache: ``size`` (solvers held), ``builds`` (NLPs built since import or the last
@@ -492,6 +601,8 @@ def clear_solver_cache() -> None:
         _CACHE.clear()
         _STATS["builds"] = 0
         _STATS["hits"] = 0
+    with _GRID_LOCK:
+        _GRID_FIELDS.clear()
 
 
 def _make_callback(deadline: _Deadline, n_x: int, n_g: int, n_p: int):
@@ -542,8 +653,11 @@ def _sparse_dm(a: np.ndarray):
     return ca.DM(csc_matrix(a))
 
 
-def _build(shape: _Shape, tol: float, max_iter: int, print_level: int) -> _Solver:
-    """Build the NLP of one shape (never called for a cached shape)."""
+def _build(shape: _Shape, tol: float, max_iter: int, print_level: int, grid_fields=None) -> _Solver:
+    """Build the NLP of one shape (never called for a cached shape).
+
+    ``grid_fields`` maps each key of ``shape.grids`` to its :class:`_GridField`.
+    """
     import casadi as ca
 
     t0 = time.perf_counter()
@@ -622,6 +736,27 @@ def _build(shape: _Shape, tol: float, max_iter: int, print_level: int) -> _Solve
             g += [d[0] * h[1] - d[1] * h[0], d[0] * h[0] + d[1] * h[1]]
             lbg += [np.zeros(1), np.full(1, 1e-6)]
             ubg += [np.zeros(1), np.full(1, np.inf)]
+    if shape.grids:
+        # occupancy grids: (sdf(D p + c) - rhs) / D >= 0 at the inner samples. The field is in
+        # world metres, the NLP in normalised units, so the samples are mapped back to the world
+        # (centre c and diagonal D are parameters: one NLP serves every world on the map) and the
+        # residual is divided by D (normalised units again, like the circle rows).
+        gcen, gscale = ca.SX.sym("gcentre", 2), ca.SX.sym("gscale")
+        params += [gcen, gscale]
+        Xw = gscale * Sx + gcen[0]
+        Yw = gscale * Sy + gcen[1]
+        for k, key in enumerate(shape.grids):
+            gf = grid_fields[key]
+            rhs_g = ca.SX.sym(f"grhs{k}")  # clearance + margin + field error, metres
+            params.append(rhs_g)
+            # clamped to the sampled field: the projection onto a box holding the cells is no
+            # farther from them, so the clamped value is a lower bound there (and no extrapolation)
+            xq = ca.fmin(ca.fmax(Xw, gf.xs_range[0]), gf.xs_range[1])
+            yq = ca.fmin(ca.fmax(Yw, gf.ys_range[0]), gf.ys_range[1])
+            val = gf.fn.map(mi)(ca.horzcat(xq, yq).T)
+            g.append((val.T - rhs_g) / gscale)
+            lbg.append(np.zeros(mi))
+            ubg.append(np.full(mi, np.inf))
     gg = ca.vertcat(*g) if g else ca.SX(0, 1)
     pp = ca.vertcat(*params)
     n_g, n_p = int(gg.shape[0]), int(pp.shape[0])
@@ -645,11 +780,14 @@ def _build(shape: _Shape, tol: float, max_iter: int, print_level: int) -> _Solve
     return _Solver(shape, solver, len(x.nz), n_p, lb, ub, deadline, cb, time.perf_counter() - t0, B0)
 
 
-def _get_solver(shape: _Shape, options: RefineOptions) -> tuple[_Solver, bool]:
+def _get_solver(shape: _Shape, options: RefineOptions, grid_fields=None) -> tuple[_Solver, bool]:
     """The cached solver of ``shape`` (built on first use); returns ``(solver, built_now)``.
 
     The IPOPT settings fixed at build time (tolerance, iteration limit, verbosity) are part of the
     cache key next to the shape; the time limit is not (it is checked by the iteration callback).
+    A shape with occupancy grids carries each grid's identity and crop (the field is baked into
+    the NLP), so its solver is reused by every plan on the same map and crop; at most
+    :data:`MAX_GRID_SOLVERS` such solvers are kept (oldest dropped first).
     """
     key = (shape, float(options.tol), int(options.max_iter), int(options.print_level))
     with _CACHE_LOCK:
@@ -657,11 +795,15 @@ def _get_solver(shape: _Shape, options: RefineOptions) -> tuple[_Solver, bool]:
         if s is not None:
             _STATS["hits"] += 1
             return s, False
-    built = _build(shape, options.tol, options.max_iter, options.print_level)
+    built = _build(shape, options.tol, options.max_iter, options.print_level, grid_fields)
     with _CACHE_LOCK:
         s = _CACHE.setdefault(key, built)
         if s is built:
             _STATS["builds"] += 1
+            if shape.grids:
+                gkeys = [k for k in _CACHE if k[0].grids]
+                for k in gkeys[: max(0, len(gkeys) - MAX_GRID_SOLVERS)]:
+                    _CACHE.pop(k)
         return s, s is built
 
 
@@ -966,7 +1108,8 @@ def _trust_boxes(B0: np.ndarray, slack: np.ndarray) -> np.ndarray:
 
 def _param_vector(geo: _Geometry, shape: _Shape, start_n, goal_n, seg_max: float, csets, psets,
                   r_extra: float, rhs: float, alpha: float, w_bend: float, kappa_n: float | None,
-                  hs: np.ndarray | None, hg: np.ndarray | None, radii: np.ndarray | None = None) -> np.ndarray:
+                  hs: np.ndarray | None, hg: np.ndarray | None, radii: np.ndarray | None = None,
+                  grid_rhs: Any = ()) -> np.ndarray:
     parts = [start_n, goal_n, [w_bend], [seg_max]]
     if shape.k_circle:
         cs = csets[1:-1]
@@ -997,6 +1140,8 @@ def _param_vector(geo: _Geometry, shape: _Shape, start_n, goal_n, seg_max: float
         parts.append(hs)
     if shape.goal_heading:
         parts.append(hg)
+    if shape.grids:
+        parts += [geo.centre, [geo.scale], np.asarray(grid_rhs, dtype=float)]
     return np.concatenate([np.asarray(v, dtype=float).ravel() for v in parts])
 
 
@@ -1019,8 +1164,9 @@ def _auto_margin(scenario: Scenario, length: float, n_samples: int) -> float:
     h = length / max(n_samples - 1, 1)
     world = scenario.world
     radii = list(world.circles[:, 2] + scenario.clearance) if len(world.circles) else []
-    if world.polygons:
-        # a polygon's (mitred) offset has corners; use a radius of the sample spacing there
+    if world.polygons or world.grids:
+        # a polygon's (mitred) offset and a grid's squares have corners; use a radius of the
+        # sample spacing there
         radii.append(max(scenario.clearance, h))
     r_min = min(radii) if radii else math.inf
     sag = h * h / (8.0 * r_min) if math.isfinite(r_min) else 0.0
@@ -1097,15 +1243,36 @@ def refine(
     hs, hg = _heading(options.start_heading), _heading(options.goal_heading)
     # the speed bound: gamma times the longer of the warm start and 1.5 x the straight line
     seg_max_n = options.max_speed_ratio * max(warm.length, 1.5 * float(np.linalg.norm(goal - start))) / geo.scale
-    lbx = np.tile(geo.bounds[:2] + 1e-9, n_ctrl - 2)
-    ubx = np.tile(geo.bounds[2:] - 1e-9, n_ctrl - 2)
+    box_lo, box_hi = geo.bounds[:2].copy(), geo.bounds[2:].copy()
     timings["setup"] += time.perf_counter() - t_setup
+    # occupancy grids: each one's smooth field over a crop around the warm start (cached per map
+    # and crop), and the box of the crops for the control points
+    gfields: dict[tuple, _GridField] = {}
+    gkeys: list[tuple] = []
+    g_err: list[float] = []
+    n_field_builds = 0
+    if world.grids:
+        tb = time.perf_counter()
+        reach = np.vstack([init_pts, warm.sample(400), cp])
+        for grid in world.grids:
+            gf, built_f = _grid_field(grid, _grid_crop(grid, world, reach))
+            n_field_builds += int(built_f)
+            gfields[gf.key] = gf
+            gkeys.append(gf.key)
+            g_err.append(SMOOTH_CUBIC_ERROR * gf.resolution)
+            box_lo = np.maximum(box_lo, geo.to_norm(gf.lo))
+            box_hi = np.minimum(box_hi, geo.to_norm(gf.hi))
+        timings["nlp_build"] += time.perf_counter() - tb
+        cp[1:-1] = geo.to_world(np.clip(geo.to_norm(cp[1:-1]), box_lo + 1e-9, box_hi - 1e-9))
+        warm = BSplineCurve.clamped(cp, deg)
+    lbx = np.tile(box_lo + 1e-9, n_ctrl - 2)
+    ubx = np.tile(box_hi - 1e-9, n_ctrl - 2)
 
     best: tuple[float, BSplineCurve, Certificate, str, int, int, float] | None = None
     last: tuple[BSplineCurve, Certificate | None, str, int, float] | None = None
     total_iter = 0
     rounds = 0
-    n_builds = 0
+    n_builds = n_field_builds
     history: list[dict] = []
     message = ""
     max_samples = 4 * n_s
@@ -1141,11 +1308,11 @@ def refine(
             k_cur if len(geo.circles) else 0,
             options.k_polygon if len(geo.pieces) else 0,
             geo.n_edges if len(geo.pieces) else 0,
-            kmax is not None, hs is not None, hg is not None,
+            kmax is not None, hs is not None, hg is not None, tuple(gkeys),
         )
         timings["setup"] += time.perf_counter() - t1
         tb = time.perf_counter()
-        solver, built = _get_solver(shape, options)
+        solver, built = _get_solver(shape, options, gfields)
         if built:
             n_builds += 1
             timings["nlp_build"] += time.perf_counter() - tb
@@ -1161,6 +1328,8 @@ def refine(
             options.polygon_sharpness, options.bending_weight,
             None if kmax is None else options.curvature_safety * kmax * geo.scale, hs, hg,
             radii=None if grow_step >= n_grow else r_start + (r_full - r_start) * (grow_step + 1) / (n_grow + 1),
+            # the certificate uses the exact distance: the field's error is added to the margin
+            grid_rhs=[scenario.clearance + margin + e for e in g_err],
         )
         lb, ub = lbx, ubx
         if trust:

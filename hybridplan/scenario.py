@@ -128,6 +128,15 @@ class Scenario:
         Distance every point of the path must keep from every obstacle surface, metres.
     max_curvature : float or None, default None
         Upper bound on the path's curvature, 1/m; ``None`` means unbounded.
+    reference_length : float or None, default None
+        A published length to compare plans against (> 0, finite), e.g. the optimal length of a
+        MovingAI ``.scen`` query. It is *not* assumed to be the optimum of this continuous problem
+        (a MovingAI length is that of the best 8-connected grid path, which a continuous path can
+        beat), so :func:`~hybridplan.plan` reports it as ``reference_*`` metrics, never as
+        ``optimal_length``. Written to and read from the scenario dict as the extra keys
+        ``reference_length`` / ``reference_kind``; not compared by ``==``.
+    reference_kind : str or None, default None
+        What ``reference_length`` is (e.g. ``"movingai 8-connected grid length"``).
     """
 
     name: str
@@ -137,6 +146,8 @@ class Scenario:
     clearance: float = 0.0
     max_curvature: float | None = None
     source: Path | None = field(default=None, compare=False, repr=False)
+    reference_length: float | None = field(default=None, compare=False)
+    reference_kind: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
@@ -148,6 +159,11 @@ class Scenario:
         object.__setattr__(self, "clearance", _number(self.clearance, "clearance", nonnegative=True))
         if self.max_curvature is not None:
             object.__setattr__(self, "max_curvature", _number(self.max_curvature, "max_curvature", positive=True))
+        if self.reference_length is not None:
+            object.__setattr__(self, "reference_length",
+                               _number(self.reference_length, "reference_length", positive=True))
+        if self.reference_kind is not None and (not isinstance(self.reference_kind, str) or not self.reference_kind):
+            raise ScenarioError("reference_kind", "None or a non-empty string", self.reference_kind)
         for key, p in (("start", self.start), ("goal", self.goal)):
             if float(self.world.bounds_margin(np.asarray(p))) < 0:
                 raise ScenarioError(key, f"a point inside bounds {list(self.world.bounds)}", list(p))
@@ -198,11 +214,14 @@ class Scenario:
             clearance=clearance,
             max_curvature=data.get("max_curvature"),
             source=(base / "scenario.json") if base is not None else None,
+            reference_length=data.get("reference_length"),
+            reference_kind=data.get("reference_kind"),
         )
 
     def to_dict(self) -> dict:
-        """The scenario as the JSON object of ``formats.md``."""
-        return {
+        """The scenario as the JSON object of ``formats.md`` (with the extra keys
+        ``reference_length`` / ``reference_kind`` when set)."""
+        out = {
             "name": self.name,
             "bounds": [float(v) for v in self.world.bounds],
             "start": [float(v) for v in self.start],
@@ -211,6 +230,11 @@ class Scenario:
             "clearance": float(self.clearance),
             "max_curvature": None if self.max_curvature is None else float(self.max_curvature),
         }
+        if self.reference_length is not None:
+            out["reference_length"] = float(self.reference_length)
+        if self.reference_kind is not None:
+            out["reference_kind"] = self.reference_kind
+        return out
 
     def replace(self, **changes) -> "Scenario":
         """A copy with some fields changed (validated again)."""

@@ -1,0 +1,100 @@
+"""Benchmark of method ``hybrid`` on large occupancy grids, against RRT* at equal time.
+
+Maps: the example ``warehouse`` (1000 x 800 cells, 0.05 m) and a generated 1000 x 1000 map
+(0.05 m cells, 50 x 50 m: 160 seeded circles and 12 walls, rasterised with ``grid.rasterize``).
+For each map one warm-up plan builds the NLP and the field (reported as "first plan"), then
+``--repeats`` plans with seeds 0.. are timed (``timings["total"]``). RRT* (OMPL) then gets the
+hybrid's median time, at least 0.5 s, per seed. Reported: median time, median length and the share
+of certified paths.
+
+Usage::
+
+    PYTHONPATH=. python benchmarks/bench_grid.py [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hybridplan import grid as G
+from hybridplan.planner import plan
+from hybridplan.scenario import Scenario
+from hybridplan.world import Circle, Polygon, World
+
+
+def big_map(n: int = 1000, res: float = 0.05, seed: int = 3) -> Scenario:
+    """A seeded ``n x n`` cell map: circles and wall segments, start and goal in opposite corners."""
+    rng = np.random.default_rng(seed)
+    size = n * res
+    obs = []
+    for _ in range(160):
+        c = rng.uniform(0.08 * size, 0.92 * size, 2)
+        obs.append(Circle(tuple(c), float(rng.uniform(0.3, 1.2))))
+    for _ in range(12):
+        x, y = rng.uniform(0.15 * size, 0.85 * size, 2)
+        length, horiz = float(rng.uniform(4.0, 10.0)), bool(rng.integers(2))
+        w, h = (length, 0.3) if horiz else (0.3, length)
+        obs.append(Polygon(((x, y), (x + w, y), (x + w, y + h), (x, y + h))))
+    shapes = World((0.0, 0.0, size, size), tuple(obs))
+    grid = G.rasterize(shapes.clearance, (0.0, 0.0, size, size), res)
+    # saved and loaded back: the OMPL baselines run in a worker process and pass the scenario as a
+    # dict, which names the map file
+    folder = Path(tempfile.mkdtemp(prefix="bench_grid_"))
+    path = folder / "generated.yaml"
+    G.save_ros_map(grid, path)
+    grid = G.load_map(path, source=str(path))
+    world = World((0.0, 0.0, size, size), (grid,))
+    start, goal = np.array([1.0, 1.0]), np.array([size - 1.0, size - 1.0])
+    return Scenario(f"generated-{n}x{n}", world, tuple(start), tuple(goal), clearance=0.3)
+
+
+def _median(v):
+    v = [x for x in v if np.isfinite(x)]
+    return statistics.median(v) if v else float("nan")
+
+
+def run(repeats: int) -> str:
+    scens = [("warehouse", G.load_example("warehouse")), ("generated", big_map())]
+    lines = ["| map | cells | method | time limit (s) | median time (s) | median length (m) | certified | first plan (s) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for label, scen in scens:
+        g = scen.world.grids[0]
+        cells = f"{g.shape[1]}x{g.shape[0]}"
+        t0 = time.perf_counter()
+        plan(scen, "hybrid", seed=1000)  # warm-up: NLP and field built here
+        first = time.perf_counter() - t0
+        times, lengths, ok = [], [], 0
+        for seed in range(repeats):
+            r = plan(scen, "hybrid", seed=seed)
+            times.append(r.timings["total"])
+            lengths.append(r.length if r.feasible else float("nan"))
+            ok += bool(r.feasible)
+        med = statistics.median(times)
+        lines.append(f"| {label} | {cells} | hybrid | - | {med:.3f} | {_median(lengths):.3f} | {ok}/{repeats} | {first:.2f} |")
+        limit = max(0.5, med)
+        times, lengths, ok = [], [], 0
+        for seed in range(repeats):
+            r = plan(scen, "rrtstar", seed=seed, time_limit=limit)
+            times.append(r.timings["total"])
+            lengths.append(r.length if r.feasible else float("nan"))
+            ok += bool(r.feasible)
+        lines.append(f"| {label} | {cells} | rrtstar | {limit:.3f} | {statistics.median(times):.3f} | "
+                     f"{_median(lengths):.3f} | {ok}/{repeats} | - |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    print(run(args.repeats))
+
+
+if __name__ == "__main__":
+    main()
