@@ -34,6 +34,7 @@ from .refine import RefineOptions, RefineOutcome, refine
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
 from .scenario import Scenario
+from .validation import check_float
 
 __all__ = [
     "HybridOptions",
@@ -81,12 +82,18 @@ class HybridOptions:
         start and goal are separated even in its over-approximation of the free space, and
         otherwise reports "no path found on the search grid" (the result is then ``APPROXIMATE`` or
         ``FAILED``, never ``INFEASIBLE``). ``"none"`` refines the colliding PSO path and hopes.
+    route_tolerance : float or None, default 0.005
+        Where the exact oracle applies, a certified refinement more than this fraction longer than
+        the exact optimum means the PSO chose a longer route around the obstacles, which a local
+        refinement cannot change: the tangent-graph route is then refined too and the shorter
+        certified path kept. ``None`` turns the check off (the seed method's route stands).
     """
 
     pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)
     refine: RefineOptions = field(default_factory=RefineOptions)
     multistart: int = 1
     fallback: str = "graph"
+    route_tolerance: float | None = 0.005
 
     def __post_init__(self):
         object.__setattr__(self, "pso", _coerce(self.pso, SeedPlannerOptions, "pso"))
@@ -96,6 +103,8 @@ class HybridOptions:
             raise OptionsError("multistart", "an integer in [1, 64]", m)
         if self.fallback not in ("graph", "none"):
             raise OptionsError("fallback", "'graph' or 'none'", self.fallback)
+        if self.route_tolerance is not None:
+            check_float(self.route_tolerance, "route_tolerance", 0.0)
 
 
 @dataclass(frozen=True)
@@ -318,6 +327,23 @@ def _supported(scenario: Scenario) -> bool:
     return bool(supports(scenario))
 
 
+def _route_gap(scenario: Scenario, outs: list[RefineOutcome], options: HybridOptions) -> float | None:
+    """How far (fraction) the best certified refinement lies above the exact optimum, when that is
+    more than ``options.route_tolerance`` and the oracle applies; else ``None``."""
+    if options.route_tolerance is None or options.fallback != "graph" or not _supported(scenario):
+        return None
+    certified = [o.length for o in outs if o.certified]
+    if not certified:
+        return None
+    from .oracle import cached_shortest_path
+
+    opt = cached_shortest_path(scenario)
+    if not opt.solved:
+        return None
+    gap = min(certified) / opt.length - 1.0
+    return gap if gap > options.route_tolerance else None
+
+
 def _refine_result(scenario: Scenario, method: str, out: RefineOutcome, options, extra_timings=None,
                    message: str = "", status: Status | None = None) -> PlanResult:
     """Certified :class:`PlanResult` of a refinement outcome."""
@@ -387,7 +413,10 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
             break
         outs.append(refine(scenario, s.family.curve(pts), options.refine, deadline=deadline))
     used_fallback = False
-    if graph_path is not None and not any(o.certified for o in outs):
+    route_gap = _route_gap(scenario, outs, options)
+    if route_gap is not None:
+        graph_path, t_graph, _ = _graph_warm_start(scenario)
+    if graph_path is not None and (route_gap is not None or not any(o.certified for o in outs)):
         if deadline is None or time.perf_counter() < deadline:
             outs.append(refine(scenario, graph_path, options.refine, deadline=deadline))
             used_fallback = True
@@ -428,8 +457,10 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         msg = f"PSO ({s.nit} iterations) then IPOPT ({best.ipopt_status}, {best.rounds} round(s))"
         if used_fallback and best is outs[-1]:
             what = "the exact tangent-graph path" if _supported(scenario) else "the shortcut grid-search path"
-            msg = (f"PSO ({s.nit} iterations) found no certified path; {what} "
-                   f"was refined instead (IPOPT {best.ipopt_status}, {best.rounds} round(s))")
+            why = (f"the refined PSO route was {100 * route_gap:.2f} % above the exact optimum"
+                   if route_gap is not None else "PSO found no certified path")
+            msg = (f"PSO ({s.nit} iterations); {why}, so {what} was refined "
+                   f"(IPOPT {best.ipopt_status}, {best.rounds} round(s))")
         if len(cands) > 1:
             msg += f"; best of {len(certified)} certified refinements of {len(cands)} homotopy classes"
         final = finish(scenario, "hybrid", curve=best.curve, message=msg, **common)
