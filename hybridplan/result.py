@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Status", "PlanResult"]
+__all__ = ["Status", "PlanResult", "json_safe"]
 
 
 class Status(str, Enum):
@@ -107,7 +107,7 @@ class PlanResult:
             out["degree"] = int(self.curve.degree)
             out["knots"] = np.asarray(self.curve.knots, dtype=float).tolist()
         out["timings"] = {k: float(v) for k, v in self.timings.items()}
-        out["metrics"] = {k: _json_value(v) for k, v in self.metrics.items()}
+        out["metrics"] = {k: json_safe(v) for k, v in self.metrics.items()}
         if self.seed is not None:
             out["seed"] = int(self.seed)
         out["status"] = self.status.value
@@ -120,7 +120,8 @@ def _json_number(x):
     return x if np.isfinite(x) else None
 
 
-def _json_value(v):
+def json_safe(v):
+    """A JSON-safe copy of ``v``: numpy scalars and arrays to Python, non-finite floats to ``None``."""
     if isinstance(v, (bool, np.bool_)):
         return bool(v)
     if isinstance(v, (int, np.integer)):
@@ -128,7 +129,7 @@ def _json_value(v):
     if isinstance(v, (float, np.floating)):
         return _json_number(v)
     if isinstance(v, (list, tuple, np.ndarray)):
-        return [_json_value(x) for x in v]
+        return [json_safe(x) for x in v]
     if isinstance(v, dict):
-        return {str(k): _json_value(x) for k, x in v.items()}
+        return {str(k): json_safe(x) for k, x in v.items()}
     return v if v is None or isinstance(v, str) else str(v)

@@ -58,6 +58,8 @@ import socket
 from dataclasses import dataclass
 from typing import Any
 
+from ..result import json_safe
+
 __all__ = ["RunSpec", "BASE_COLUMNS", "METRIC_COLUMNS", "execute", "row_key", "canonical_options"]
 
 #: columns every row has, in CSV order (``time_<stage>`` columns follow ``time_total``)
@@ -145,23 +147,6 @@ def _int(v: Any) -> int | None:
         return None
 
 
-def _plain(v: Any) -> Any:
-    """JSON-safe copy (non-finite numbers become ``None``)."""
-    import numpy as np
-
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return _num(v)
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return [_plain(x) for x in v]
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    return v if v is None or isinstance(v, str) else str(v)
-
-
 def _base(spec: RunSpec) -> dict:
     return {
         "scenario": spec.scenario,
@@ -202,7 +187,7 @@ def row_from_result(spec: RunSpec, result) -> dict:
         message=str(result.message or ""),
         error="",
     )
-    row["history"] = _plain(dict(result.history))
+    row["history"] = json_safe(dict(result.history))
     return row
 
 
