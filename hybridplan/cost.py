@@ -74,7 +74,13 @@ def seed_cost_xy(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float 
     The swarm's hot path: sample coordinates come straight out of two matrix products.
     """
     n_batch, n_samples = xs.shape
-    length = np.hypot(np.diff(xs, axis=1), np.diff(ys, axis=1)).sum(axis=1)
+    # sqrt(dx^2 + dy^2) in place: np.hypot is several times slower on these sizes
+    dx = np.diff(xs, axis=1)
+    dy = np.diff(ys, axis=1)
+    dx *= dx
+    dy *= dy
+    dx += dy
+    length = np.sqrt(dx, out=dx).sum(axis=1)
     if world.obstacles:
         total = _circle_penetration(xs, ys, world, clearance)
         if world.polygons:
@@ -121,6 +127,7 @@ def _circle_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance:
     limit = grown * grown + 1e-9 * world.size**2 - (ccx * ccx + ccy * ccy)
     # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
     rows, cols = np.divmod(np.flatnonzero(g < limit[:, None]), g.shape[1])
-    d = np.hypot(px[cols] - ccx[rows], py[cols] - ccy[rows])
+    ex, ey = px[cols] - ccx[rows], py[cols] - ccy[rows]
+    d = np.sqrt(ex * ex + ey * ey)
     pen = np.maximum(0.0, 1.0 - d / grown[rows])
     return np.bincount(cols // n_samples, weights=pen, minlength=n_batch)
