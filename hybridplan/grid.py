@@ -1009,6 +1009,14 @@ def save_ros_map(grid: OccupancyGrid, yaml_path: str | Path, *, image_format: st
 # MovingAI
 
 
+def _text_lines(path: Path, key: str, expected: str) -> list[str]:
+    """The lines of a text file; an unreadable or binary file is a :class:`ScenarioError` on ``key``."""
+    try:
+        return path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(key, expected, str(path), detail=getattr(exc, "strerror", None) or "not text") from None
+
+
 def load_movingai_map(path: str | Path, key: str = "map", *, source: str | None = None) -> OccupancyGrid:
     """Load a MovingAI ``.map`` file (octile). Resolution 1, origin ``(0, 0)``; ``W`` is an obstacle.
 
@@ -1016,11 +1024,7 @@ def load_movingai_map(path: str | Path, key: str = "map", *, source: str | None 
     ``(H - 1 - y, x)`` with centre ``(x + 0.5, H - y - 0.5)``.
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(key, "a readable MovingAI .map file", str(path),
-                            detail=getattr(exc, "strerror", None) or "not text") from None
+    lines = _text_lines(path, key, "a readable MovingAI .map file")
     header: dict[str, str] = {}
     i = 0
     while i < len(lines):
@@ -1118,11 +1122,7 @@ def load_movingai_scen(path: str | Path, map_path: str | Path | None = None, *, 
     from .world import World
 
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(key, "a readable MovingAI .scen file", str(path),
-                            detail=getattr(exc, "strerror", None) or "not text") from None
+    lines = _text_lines(path, key, "a readable MovingAI .scen file")
     body = [(n, ln) for n, ln in enumerate(lines, start=1) if ln.strip()]
     if body and body[0][1].strip().lower().startswith("version"):
         ver = body[0][1].split()

@@ -97,6 +97,7 @@ from .grid import SMOOTH_CUBIC_ERROR
 from .curves import BSplineCurve, basis_matrix, clamped_uniform_knots
 from .errors import OptionsError
 from .scenario import Scenario
+from .validation import is_int, is_real
 from .world import Polygon, World
 
 __all__ = [
@@ -116,14 +117,6 @@ N_CTRL_BUCKETS = (12, 16, 24, 32, 48, 64, 96, 128)
 
 #: IPOPT return statuses whose point is a (local) solution
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 @dataclass(frozen=True)
@@ -200,45 +193,45 @@ class RefineOptions:
 
     def __post_init__(self):
         f = "refine."
-        if self.n_ctrl is not None and (not _is_int(self.n_ctrl) or self.n_ctrl < 4):
+        if self.n_ctrl is not None and (not is_int(self.n_ctrl) or self.n_ctrl < 4):
             raise OptionsError(f + "n_ctrl", "None or an integer >= 4", self.n_ctrl)
-        if not _is_int(self.degree) or not (2 <= self.degree <= 5):
+        if not is_int(self.degree) or not (2 <= self.degree <= 5):
             raise OptionsError(f + "degree", "an integer in [2, 5]", self.degree)
         if self.n_ctrl is not None and self.n_ctrl < self.degree + 1:
             raise OptionsError(f + "n_ctrl", f"at least degree + 1 = {self.degree + 1}", self.n_ctrl)
-        if not _is_int(self.samples_per_ctrl) or self.samples_per_ctrl < 2:
+        if not is_int(self.samples_per_ctrl) or self.samples_per_ctrl < 2:
             raise OptionsError(f + "samples_per_ctrl", "an integer >= 2", self.samples_per_ctrl)
-        if self.n_samples is not None and (not _is_int(self.n_samples) or self.n_samples < 8):
+        if self.n_samples is not None and (not is_int(self.n_samples) or self.n_samples < 8):
             raise OptionsError(f + "n_samples", "None or an integer >= 8", self.n_samples)
-        if not _is_int(self.k_nearest) or not (1 <= self.k_nearest <= 32):
+        if not is_int(self.k_nearest) or not (1 <= self.k_nearest <= 32):
             raise OptionsError(f + "k_nearest", "an integer in [1, 32]", self.k_nearest)
-        if not _is_int(self.k_polygon) or not (1 <= self.k_polygon <= 32):
+        if not is_int(self.k_polygon) or not (1 <= self.k_polygon <= 32):
             raise OptionsError(f + "k_polygon", "an integer in [1, 32]", self.k_polygon)
-        if self.margin is not None and (not _is_num(self.margin) or self.margin < 0):
+        if self.margin is not None and (not is_real(self.margin) or self.margin < 0):
             raise OptionsError(f + "margin", "None or a number >= 0", self.margin)
-        if not _is_num(self.bending_weight) or self.bending_weight < 0:
+        if not is_real(self.bending_weight) or self.bending_weight < 0:
             raise OptionsError(f + "bending_weight", "a number >= 0", self.bending_weight)
-        if not _is_num(self.curvature_safety) or not (0 < self.curvature_safety <= 1):
+        if not is_real(self.curvature_safety) or not (0 < self.curvature_safety <= 1):
             raise OptionsError(f + "curvature_safety", "a number in (0, 1]", self.curvature_safety)
         for name in ("start_heading", "goal_heading"):
             v = getattr(self, name)
-            if v is not None and not _is_num(v):
+            if v is not None and not is_real(v):
                 raise OptionsError(f + name, "None or a finite angle in radians", v)
-        if not _is_num(self.polygon_sharpness) or self.polygon_sharpness <= 0:
+        if not is_real(self.polygon_sharpness) or self.polygon_sharpness <= 0:
             raise OptionsError(f + "polygon_sharpness", "a number > 0", self.polygon_sharpness)
-        if not _is_num(self.max_speed_ratio) or self.max_speed_ratio <= 1:
+        if not is_real(self.max_speed_ratio) or self.max_speed_ratio <= 1:
             raise OptionsError(f + "max_speed_ratio", "a number > 1", self.max_speed_ratio)
-        if not _is_num(self.trust_floor) or self.trust_floor <= 0:
+        if not is_real(self.trust_floor) or self.trust_floor <= 0:
             raise OptionsError(f + "trust_floor", "a number > 0", self.trust_floor)
-        if not _is_int(self.repair_passes) or self.repair_passes < 0:
+        if not is_int(self.repair_passes) or self.repair_passes < 0:
             raise OptionsError(f + "repair_passes", "an integer >= 0", self.repair_passes)
-        if not _is_int(self.max_rounds) or self.max_rounds < 1:
+        if not is_int(self.max_rounds) or self.max_rounds < 1:
             raise OptionsError(f + "max_rounds", "an integer >= 1", self.max_rounds)
-        if not _is_int(self.max_iter) or self.max_iter < 1:
+        if not is_int(self.max_iter) or self.max_iter < 1:
             raise OptionsError(f + "max_iter", "an integer >= 1", self.max_iter)
-        if not _is_num(self.tol) or self.tol <= 0:
+        if not is_real(self.tol) or self.tol <= 0:
             raise OptionsError(f + "tol", "a number > 0", self.tol)
-        if not _is_int(self.print_level) or not (0 <= self.print_level <= 12):
+        if not is_int(self.print_level) or not (0 <= self.print_level <= 12):
             raise OptionsError(f + "print_level", "an integer in [0, 12]", self.print_level)
 
 
