@@ -27,19 +27,29 @@ _MAX_CURVE_SAMPLES = 1 << 15
 def dense_path(curve: BSplineCurve, scenario: Scenario, densify: bool = True) -> tuple[np.ndarray, Certificate]:
     """A polyline sample of ``curve`` dense enough for its chords to keep the clearance.
 
-    A chord of a curve of curvature kappa between samples ``h`` apart cuts inside it by about
-    ``kappa h^2 / 8``; the sample count starts at one point per 0.2 % of the world's size (at least
-    200) and, with ``densify``, doubles until the polyline itself is certified (or a cap of 32768
-    points). Densifying is pointless for a curve already refuted, so callers pass ``False`` then.
+    Every knot is a sample, so each chord joins two points of one span and lies in that span's
+    convex hull: a curve proved by its hulls has a polyline proved by the same hulls. A chord of a
+    curve of curvature kappa between samples ``h`` apart cuts inside it by about ``kappa h^2 / 8``;
+    the sample count starts at one point per 0.2 % of the world's size (at least 200) and, with
+    ``densify``, doubles until the polyline itself is certified (or a cap of 32768 points).
+    Densifying is pointless for a curve already refuted, so callers pass ``False`` then. The
+    curvature is the curve's (certified on the curve), so the polyline is checked for clearance
+    and bounds only.
     """
     n = max(MIN_CURVE_SAMPLES, int(np.ceil(curve.length / (0.002 * scenario.world.size))) + 1)
+    lo, hi = curve.domain
+    knots = np.unique(curve.knots[(curve.knots >= lo) & (curve.knots <= hi)])
     while True:
-        path = curve.sample(n)
+        per = max(1, int(np.ceil((n - 1) / max(len(knots) - 1, 1))))
+        u = np.concatenate([np.linspace(a, b, per + 1)[:-1] for a, b in zip(knots[:-1], knots[1:])] + [[hi]])
+        path = curve(u)
         path[0], path[-1] = scenario.start, scenario.goal
-        cert = certify_polyline(path, scenario.world, scenario.clearance, scenario.max_curvature)
+        cert = certify_polyline(path, scenario.world, scenario.clearance, None)
         if cert.feasible or not densify or n >= _MAX_CURVE_SAMPLES:
             return path, cert
         n = min(2 * n, _MAX_CURVE_SAMPLES)
+        if len(u) >= _MAX_CURVE_SAMPLES:
+            return path, cert
 
 
 def _check_ends(cert: Certificate, ends: np.ndarray, scenario: Scenario) -> Certificate:

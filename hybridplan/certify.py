@@ -1,6 +1,12 @@
 """Certificates that a path is feasible as a continuous curve, not just at samples.
 
-Clearance (`certify_curve`)
+Clearance, first proof: convex hulls (:mod:`hybridplan.certify_hull`)
+    Each span lies in the convex hull of its Bezier points; exact hull-to-obstacle distances, with
+    de Casteljau splits where needed, prove the clearance and the bounds with contact allowed.
+    Curves the corridor refinement builds are proved at once. Curves it cannot prove go to the
+    second, independent proof.
+
+Clearance, second proof: a Lipschitz bound (`certify_curve`)
     ``g(p) = min(signed_distance(p) - clearance, bounds_margin(p))`` is 1-Lipschitz in ``p``. On a
     parameter interval ``[a, b]`` inside which the curve's speed is at most ``V``, the curve point
     ``C(u)`` is within ``V (u - a)`` of ``C(a)`` and within ``V (b - u)`` of ``C(b)``, so
@@ -19,8 +25,14 @@ Curvature
     straddle a knot, so the bounds hold where ``C''`` jumps at knots.
 
 Polylines (`certify_polyline`)
-    Exact segment-to-obstacle distances, vertices inside the bounds, and (with a curvature bound)
-    the discrete Menger curvature of consecutive vertex triples.
+    Exact segment-to-obstacle distances and vertices inside the bounds. A polyline turns
+    abruptly at every vertex where it is not straight, so it meets a curvature bound only when
+    every vertex has an exact turn of zero; the dense sample of a certified curve is judged by the
+    curve's curvature certificate instead (``max_curvature=None`` here).
+
+Every distance comparison has the rounding slack :func:`~hybridplan.certify_hull.contact_tolerance`
+(``1e-12`` of the world's scale): contact is legal, so a point exactly on the clearance boundary or
+on the bounds must not fail by a rounding error.
 """
 
 from __future__ import annotations
@@ -29,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .certify_hull import contact_tolerance, prove_hull
 from .curves import BSplineCurve
 from .world import World
 
@@ -52,9 +65,12 @@ class Certificate:
     max_curvature : float or None
         Certified upper bound on ``|kappa|`` (``None`` when not checked).
     n_intervals : int
-        Intervals (or segments) the proof used.
+        Intervals, hulls (or segments) the proof used.
     message : str
         What failed, or ``"certified"``.
+    proof : str
+        Which proof settled the clearance: ``"convex hull"``, ``"lipschitz"``, ``"exact"``
+        (polylines), or ``""`` when none did.
     """
 
     feasible: bool
@@ -65,6 +81,7 @@ class Certificate:
     max_curvature: float | None
     n_intervals: int
     message: str
+    proof: str = ""
 
 
 def _local_bounds(curve: BSplineCurve, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -136,6 +153,29 @@ def certify_curve(
         Bisection depth limit per interval.
     """
     grid = _initial_grid(curve, n_initial)
+    hull = prove_hull(curve.bezier_points(), world, clearance) if curve.degree >= 1 else None
+    if hull is not None and hull.proved:
+        clear_ok = bounds_ok = True
+        min_clear, message, n_intervals, proof = hull.min_clearance, "certified", hull.n_hulls, "convex hull"
+    else:
+        clear_ok, bounds_ok, min_clear, message, n_intervals = _lipschitz_clearance(
+            curve, world, clearance, grid, max_depth)
+        proof = "lipschitz" if clear_ok and bounds_ok else ""
+
+    # -- curvature -----------------------------------------------------------------------------
+    curv_ok: bool | None = None
+    kappa_bound: float | None = None
+    if max_curvature is not None:
+        curv_ok, kappa_bound, n_curv, why = _certify_curvature(curve, max_curvature, grid, max_depth)
+        n_intervals += n_curv
+        if not curv_ok and message == "certified":
+            message = why
+    feasible = clear_ok and bounds_ok and (curv_ok is None or curv_ok)
+    return Certificate(feasible, clear_ok, bounds_ok, curv_ok, min_clear, kappa_bound, n_intervals, message, proof)
+
+
+def _lipschitz_clearance(curve: BSplineCurve, world: World, clearance: float, grid: np.ndarray, max_depth: int):
+    """The Lipschitz proof: ``(clear_ok, bounds_ok, min_clearance, message, n_intervals)``."""
     starts1, v1 = _local_bounds(curve, 1)
 
     # -- clearance and bounds ------------------------------------------------------------------
@@ -188,17 +228,7 @@ def certify_curve(
     else:
         min_clear = lower_obst
         message = "certified"
-
-    # -- curvature -----------------------------------------------------------------------------
-    curv_ok: bool | None = None
-    kappa_bound: float | None = None
-    if max_curvature is not None:
-        curv_ok, kappa_bound, n_curv, why = _certify_curvature(curve, max_curvature, grid, max_depth)
-        n_intervals += n_curv
-        if not curv_ok and message == "certified":
-            message = why
-    feasible = clear_ok and bounds_ok and (curv_ok is None or curv_ok)
-    return Certificate(feasible, clear_ok, bounds_ok, curv_ok, min_clear, kappa_bound, n_intervals, message)
+    return clear_ok, bounds_ok, min_clear, message, n_intervals
 
 
 def _certify_curvature(curve: BSplineCurve, kmax: float, grid: np.ndarray, max_depth: int):
@@ -258,20 +288,29 @@ def menger_curvature(path: np.ndarray) -> np.ndarray:
 def certify_polyline(
     path: np.ndarray, world: World, clearance: float = 0.0, max_curvature: float | None = None
 ) -> Certificate:
-    """Exact check of a polyline ``(n, 2)``: segment clearance, bounds and (optionally) Menger curvature."""
+    """Exact check of a polyline ``(n, 2)``: segment clearance, bounds and, with ``max_curvature``,
+    that it never turns (a polyline's curvature is unbounded at every vertex where it turns).
+
+    Pass ``max_curvature=None`` for the dense sample of a curve whose curvature is certified on
+    the curve itself."""
     path = np.asarray(path, dtype=float)
     if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2:
         return Certificate(False, False, False, None, -np.inf, None, 0, "the path has fewer than 2 points")
     if not np.all(np.isfinite(path)):
         return Certificate(False, False, False, None, -np.inf, None, 0, "the path has non-finite points")
+    tol = contact_tolerance(world)
     min_clear = world.polyline_clearance(path) if world.obstacles else np.inf
-    clear_ok = bool(min_clear >= clearance)
-    bounds_ok = bool(np.all(world.bounds_margin(path) >= 0))
+    clear_ok = bool(min_clear >= clearance - tol)
+    bounds_ok = bool(np.all(world.bounds_margin(path) >= -tol))
     curv_ok = None
     kappa = None
+    turn = 0.0
     if max_curvature is not None:
-        kappa = float(menger_curvature(path).max(initial=0.0))
-        curv_ok = bool(kappa <= max_curvature)
+        # a vertex where the polyline turns has unbounded curvature: only exact straightness passes
+        turns = _vertex_turns(path)
+        turn = float(turns.max(initial=0.0))
+        curv_ok = bool(turn == 0.0)
+        kappa = 0.0 if curv_ok else float("inf")
     feasible = clear_ok and bounds_ok and curv_ok is not False
     if feasible:
         message = "certified"
@@ -280,5 +319,18 @@ def certify_polyline(
     elif not bounds_ok:
         message = "the polyline leaves the bounds"
     else:
-        message = f"the polyline's discrete curvature reaches {kappa:.6g} > {max_curvature:g}"
-    return Certificate(feasible, clear_ok, bounds_ok, curv_ok, float(min_clear), kappa, len(path) - 1, message)
+        message = (f"the polyline turns by up to {np.degrees(turn):.3g} degrees at a vertex: its curvature "
+                   f"there is unbounded, so the bound {max_curvature:g} does not hold")
+    return Certificate(feasible, clear_ok, bounds_ok, curv_ok, float(min_clear), kappa, len(path) - 1, message,
+                       "exact" if clear_ok and bounds_ok else "")
+
+
+def _vertex_turns(path: np.ndarray) -> np.ndarray:
+    """Turning angle (radians) at each interior vertex; zero-length segments are skipped."""
+    d = np.diff(path, axis=0)
+    d = d[np.any(d != 0, axis=1)]
+    if len(d) < 2:
+        return np.zeros(0)
+    cross = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    dot = np.einsum("ij,ij->i", d[:-1], d[1:])
+    return np.abs(np.arctan2(cross, dot))

@@ -84,10 +84,7 @@ def seed_cost_xy(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float 
     if world.obstacles:
         total = _circle_penetration(xs, ys, world, clearance)
         if world.polygons:
-            pts = np.stack([xs, ys], axis=-1)
-            for poly in world.polygons:
-                pen = np.maximum(0.0, (clearance - poly.signed_distance(pts)) / (poly.depth + clearance))
-                total = total + pen.sum(axis=-1)
+            total = total + _polygon_penetration(xs, ys, world, clearance)
         if world.grids:
             pts = np.stack([xs, ys], axis=-1)
             for grid in world.grids:
@@ -102,6 +99,26 @@ def seed_cost_xy(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float 
         out = np.maximum(0.0, -world.bounds_margin(np.stack([xs, ys], axis=-1)))
         violation = violation + (out / (0.01 * world.size)).mean(axis=-1)
     return CostTerms(length * (1.0 + beta * violation), length, violation)
+
+
+def _polygon_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
+    """Sum over samples and polygons of ``max(0, (clearance - sd) / (depth + clearance))``, ``(batch,)``.
+
+    Only samples inside a polygon's bounding box grown by the clearance can be closer than the
+    clearance, so only those are measured (most samples are far from most polygons).
+    """
+    n_batch, n_samples = xs.shape
+    px, py = xs.reshape(-1), ys.reshape(-1)
+    total = np.zeros(n_batch)
+    for poly, (lo, hi) in zip(world.polygons, world.polygon_boxes):
+        near = np.flatnonzero((px >= lo[0] - clearance) & (px <= hi[0] + clearance)
+                              & (py >= lo[1] - clearance) & (py <= hi[1] + clearance))
+        if not len(near):
+            continue
+        sd = poly.signed_distance(np.stack([px[near], py[near]], axis=-1))
+        pen = np.maximum(0.0, (clearance - sd) / (poly.depth + clearance))
+        total += np.bincount(near // n_samples, weights=pen, minlength=n_batch)
+    return total
 
 
 def _circle_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:

@@ -103,6 +103,41 @@ def basis_matrix(knots: np.ndarray, degree: int, u: np.ndarray, deriv: int = 0) 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
 
+def bezier_matrices(knots: np.ndarray, degree: int) -> np.ndarray:
+    """Per knot span, the matrix taking its ``degree + 1`` B-spline control points to its Bezier points.
+
+    Span ``s`` is ``[knots[s + p], knots[s + p + 1]]`` and is controlled by points ``s .. s + p``; its
+    Bezier control points ``M[s] @ ctrl[s : s + p + 1]`` describe the same polynomial piece, and the
+    piece lies in their convex hull (which is inside the hull of the B-spline points, and much
+    tighter). Spans of zero length get the identity.
+
+    Returns
+    -------
+    ndarray (n_ctrl - degree, degree + 1, degree + 1)
+    """
+    return _bezier_matrices(tuple(float(k) for k in knots), int(degree))
+
+
+@lru_cache(maxsize=256)
+def _bezier_matrices(knots: tuple, p: int) -> np.ndarray:
+    from math import comb
+
+    t = np.asarray(knots)
+    n = len(t) - p - 1
+    tau = np.arange(p + 1) / p if p > 0 else np.zeros(1)
+    bern = np.array([[comb(p, i) * x**i * (1 - x) ** (p - i) for i in range(p + 1)] for x in tau])
+    out = np.tile(np.eye(p + 1), (n - p, 1, 1))
+    for s in range(n - p):
+        a, b = t[s + p], t[s + p + 1]
+        if not b > a:
+            continue
+        u = a + (b - a) * tau
+        v = basis_matrix(t, p, u)[:, s : s + p + 1]
+        out[s] = np.linalg.solve(bern, v)
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class BSplineCurve:
     """A planar B-spline curve, compatible with ``scipy.interpolate.BSpline(knots, control_points, degree)``.
@@ -186,6 +221,14 @@ class BSplineCurve:
         u = (0.5 * (hi + lo))[:, None] + half[:, None] * _GL_X
         speed = np.linalg.norm(self(u.ravel(), 1), axis=1).reshape(u.shape)
         return float(np.sum(half * (speed @ _GL_W)))
+
+    def bezier_points(self) -> np.ndarray:
+        """The Bezier control points of every knot span, ``(n_spans, degree + 1, 2)``; each span of
+        the curve lies in the convex hull of its row."""
+        p = self.degree
+        m = bezier_matrices(self.knots, p)
+        idx = np.arange(len(m))[:, None] + np.arange(p + 1)[None, :]
+        return np.einsum("sij,sjk->sik", m, self.control_points[idx])
 
     def to_scipy(self):
         """The same curve as a ``scipy.interpolate.BSpline``."""

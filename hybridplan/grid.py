@@ -386,8 +386,11 @@ class OccupancyGrid:
     def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``, metres.
 
-        Where a segment meets an occupied cell the value is negative: the deepest of 33 evenly
-        spaced points along it, at most ``-tiny`` (the sign is exact; the depth is a sample).
+        A segment that meets occupied cells without entering the interior of their union (it
+        touches a corner, runs along an edge) has distance exactly 0: contact, not collision. Where
+        it enters, the value is negative: the segment is cut at every grid line it crosses, and the
+        deepest of three points inside each piece gives the depth (each piece lies in one closed cell, so it is
+        wholly inside or wholly outside the interior; the sign is exact, the depth a lower bound).
 
         Each segment is cut into pieces of at most 4 cells; a piece with midpoint ``m`` and
         half-length ``l`` whose ends and midpoint are at least ``u > 0`` from the obstacle can only be
@@ -434,12 +437,28 @@ class OccupancyGrid:
                 np.minimum.at(piece, owner, dist)
         seg = np.minimum.reduceat(piece, first)
         bad = np.flatnonzero(seg <= 0.0)
-        if len(bad):
-            t = np.linspace(0.0, 1.0, 33)
-            samples = a[bad][:, None, :] + t[:, None] * (b[bad] - a[bad])[:, None, :]
-            depth = np.min(self.signed_distance(samples), axis=-1)
-            seg[bad] = np.minimum(depth, -np.finfo(float).tiny)
+        for k in bad:
+            seg[k] = self._crossing_depth(a[k], b[k])
         return seg.reshape(shape)
+
+    def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> float:
+        """0 when the segment only touches the occupied cells, else minus its deepest piece's depth."""
+        d = b - a
+        ox, oy = self.origin
+        r = self.resolution
+        ts = [np.array([0.0, 1.0])]
+        for axis, o in ((0, ox), (1, oy)):
+            if d[axis] != 0.0:
+                k0, k1 = sorted(((a[axis] - o) / r, (b[axis] - o) / r))
+                lines = o + r * np.arange(np.ceil(k0), np.floor(k1) + 1)
+                ts.append((lines - a[axis]) / d[axis])
+        t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
+        if len(t) < 2:
+            t = np.array([0.0, 1.0])
+        mid = (t[:-1, None] + (t[1:] - t[:-1])[:, None] * np.array([0.25, 0.5, 0.75])).ravel()
+        sd = self.signed_distance(a + mid[:, None] * d)
+        deepest = float(sd.min())
+        return deepest if deepest < 0 else 0.0
 
     @cached_property
     def depth(self) -> float:

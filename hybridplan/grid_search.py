@@ -52,7 +52,7 @@ from .grid import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR, OccupancyGrid
 from .scenario import Scenario
 from .world import World
 
-__all__ = ["GridSearchResult", "grid_search", "DEFAULT_MAX_NODES"]
+__all__ = ["GridSearchResult", "grid_search", "shortcut_polyline", "DEFAULT_MAX_NODES"]
 
 #: lattice nodes at most (the spacing is coarsened in whole cells until the lattice fits)
 DEFAULT_MAX_NODES = 200_000
@@ -234,7 +234,7 @@ def _connect(world: World, point: np.ndarray, clearance: float, free: np.ndarray
     return np.zeros(0, dtype=np.int64), np.zeros(0)
 
 
-def _shortcut(world: World, pts: np.ndarray, required: np.ndarray) -> np.ndarray:
+def shortcut_polyline(world: World, pts: np.ndarray, required: np.ndarray) -> np.ndarray:
     """Greedy taut-string pull of the polyline ``pts`` ``(n, 2)``.
 
     ``required[k]`` is the clearance a segment ending at vertex ``k`` must keep (lower at the start
@@ -390,7 +390,7 @@ def grid_search(
         # what the end itself has (and never less than the clearance)
         for k in (0, len(node_path) - 1):
             required[k] = max(clr, min(clr + delta, float(world.clearance(node_path[k])) - tol))
-        path = _shortcut(world, node_path, required)
+        path = shortcut_polyline(world, node_path, required)
         timings["shortcut"] = time.perf_counter() - t2
     return done("solved", path, node_path,
                 f"lattice path ({len(node_path)} nodes, spacing {c:.4g}) shortcut to {len(path)} vertices")

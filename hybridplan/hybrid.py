@@ -34,13 +34,15 @@ from .refine import RefineOptions, RefineOutcome, refine
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
 from .scenario import Scenario
+from .search.corridor_refine import CorridorOptions
+from .search.homotopy import distinct_candidates, homotopy_signature
 from .validation import check_float
 
 __all__ = [
     "HybridOptions",
     "RefineMethodOptions",
     "GraphRefineOptions",
-    "run_hybrid",
+    "run_nlp_hybrid",
     "run_refine",
     "run_graph_refine",
     "homotopy_signature",
@@ -87,6 +89,8 @@ class HybridOptions:
         the exact optimum means the PSO chose a longer route around the obstacles, which a local
         refinement cannot change: the tangent-graph route is then refined too and the shorter
         certified path kept. ``None`` turns the check off (the seed method's route stands).
+    corridor : CorridorOptions
+        The corridor refinement (see :class:`hybridplan.search.corridor_refine.CorridorOptions`).
     """
 
     pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)
@@ -94,9 +98,11 @@ class HybridOptions:
     multistart: int = 1
     fallback: str = "graph"
     route_tolerance: float | None = 0.005
+    corridor: CorridorOptions = field(default_factory=CorridorOptions)
 
     def __post_init__(self):
         object.__setattr__(self, "pso", _coerce(self.pso, SeedPlannerOptions, "pso"))
+        object.__setattr__(self, "corridor", _coerce(self.corridor, CorridorOptions, "corridor"))
         object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
         m = self.multistart
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not (1 <= m <= 64):
@@ -159,99 +165,6 @@ class GraphRefineOptions:
 
     def __post_init__(self):
         object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
-
-
-# ---------------------------------------------------------------------------------------------
-# homotopy classes
-# ---------------------------------------------------------------------------------------------
-
-
-def _representatives(scenario: Scenario) -> np.ndarray:
-    """One interior point per circle or polygon ``(n, 2)``: circle centres, a polygon's first ear
-    triangle's centroid (inside even a non-convex polygon).
-
-    Occupancy grids get none: a grid is one obstacle of many connected pieces, and a single
-    puncture point would not tell the sides of its walls apart, so homotopy classes are told apart
-    by the circles and polygons only.
-    """
-    from .refine import convex_pieces
-    from .world import Circle, Polygon
-
-    pts = []
-    for o in scenario.world.obstacles:
-        if isinstance(o, Circle):
-            pts.append(o.center)
-        elif isinstance(o, Polygon):
-            pts.append(convex_pieces(o)[0].mean(axis=0))
-    return np.asarray(pts, dtype=float).reshape(-1, 2)
-
-
-def homotopy_signature(path: np.ndarray, scenario: Scenario, reps: np.ndarray | None = None) -> tuple[int, ...]:
-    """Integer winding signature of a path relative to the straight line start -> goal.
-
-    For each obstacle's representative point ``c`` the angle the path sweeps around ``c`` minus the
-    angle the straight line sweeps is ``2 pi`` times the winding number of the closed loop
-    (path, then the line backwards) around ``c``: an integer. Paths with equal signatures are
-    homotopic in the plane punctured at the representatives; two paths passing on different sides
-    of an obstacle differ in its entry.
-
-    Parameters
-    ----------
-    path : ndarray (m, 2)
-        A polyline from start to goal.
-    scenario : Scenario
-    reps : ndarray (n_obs, 2), optional
-        Precomputed representatives.
-
-    Returns
-    -------
-    tuple of int, length n_obs
-    """
-    if reps is None:
-        reps = _representatives(scenario)
-    if not len(reps):
-        return ()
-    path = np.asarray(path, dtype=float)
-    line = np.array([scenario.start, scenario.goal], dtype=float)
-
-    def swept(poly):
-        d = poly[None, :, :] - reps[:, None, :]
-        ang = np.arctan2(d[..., 1], d[..., 0])
-        step = np.diff(ang, axis=1)
-        step = (step + np.pi) % (2 * np.pi) - np.pi
-        return step.sum(axis=1)
-
-    w = (swept(path) - swept(line)) / (2 * np.pi)
-    return tuple(int(v) for v in np.rint(w))
-
-
-def distinct_candidates(outcome, scenario: Scenario, k: int, n_samples: int = 200) -> list[np.ndarray]:
-    """The best point sets of up to ``k`` distinct homotopy classes among the PSO's solutions.
-
-    The global best comes first, then the particles' personal bests in order of cost; a point set
-    is kept only if its curve's :func:`homotopy_signature` is new.
-
-    Returns
-    -------
-    list of ndarray (n_points, 2)
-    """
-    cands = [np.asarray(outcome.best_points)]
-    if k > 1:
-        order = np.argsort(outcome.personal_best_costs, kind="stable")
-        cands += [np.asarray(outcome.personal_best_points[i]) for i in order]
-    reps = _representatives(scenario)
-    sample = outcome.family.sample_matrix(n_samples)
-    seen: set = set()
-    out: list[np.ndarray] = []
-    for pts in cands:
-        sig = homotopy_signature(sample @ pts, scenario, reps)
-        if sig in seen:
-            continue
-        seen.add(sig)
-        out.append(pts)
-        if len(out) >= k:
-            break
-    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -365,11 +278,12 @@ def _refine_result(scenario: Scenario, method: str, out: RefineOutcome, options,
 # ---------------------------------------------------------------------------------------------
 
 
-@register_method("hybrid", HybridOptions, randomised=True,
-                 description="PSO over B-spline control points, then CasADi/IPOPT refinement on a finer spline, certified")
-def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
-               callback=None) -> PlanResult:
-    """Run method ``hybrid``: PSO -> refine (best of ``multistart`` homotopy classes) -> certify.
+def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
+                   callback=None) -> PlanResult:
+    """PSO -> sampled-constraint NLP refinement (best of ``multistart`` homotopy classes) -> certify.
+
+    The default method ``hybrid`` (:mod:`hybridplan.hybrid_method`) uses this on worlds with
+    occupancy grids, whose cells the corridor refinement does not separate yet.
 
     Parameters
     ----------

@@ -154,8 +154,11 @@ class Polygon:
     def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``.
 
-        Where a segment enters the polygon the value is negative: the deepest of 33 evenly spaced
-        points along it (a lower bound on the depth is not needed; the sign is exact).
+        A segment that meets the boundary without entering the interior (it touches a vertex, runs
+        along an edge or ends on it) has distance exactly 0: contact, not collision. Where it enters
+        the interior the value is negative: the segment is cut at every point where it meets the
+        boundary, and the deepest of 33 points of each piece gives the depth (every piece lies
+        wholly inside or wholly outside, so the sign is exact; the depth is a lower bound).
         """
         a, b = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
         va, vb = self._edges
@@ -165,34 +168,67 @@ class Polygon:
         inside = self.contains(a) | self.contains(b)
         bad = meets | inside
         if np.any(bad):
-            t = np.linspace(0.0, 1.0, 33)
-            samples = a[bad][:, None, :] + t[:, None] * (b[bad] - a[bad])[:, None, :]
-            depth = np.min(self.signed_distance(samples), axis=-1)
             dist = np.array(dist, dtype=float)
-            dist[bad] = np.minimum(depth, -np.finfo(float).tiny)
+            dist[bad] = self._crossing_depth(a[bad], b[bad])
         return dist
+
+    def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """For segments meeting the polygon ``(k, 2)``: 0 when they only touch its boundary, else
+        minus the depth of their deepest piece (see :meth:`segment_distance`)."""
+        va, vb = self._edges
+        d = b - a                                           # (k, 2)
+        e = vb - va                                         # (E, 2)
+        w = va[None, :, :] - a[:, None, :]                  # (k, E, 2)
+        den = _cross(d[:, None, :], e[None, :, :])          # (k, E)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = _cross(w, e[None, :, :]) / den
+            u = _cross(w, d[:, None, :]) / den
+        cuts = [np.where((den != 0) & (u >= 0) & (u <= 1) & (t > 0) & (t < 1), t, np.nan)]
+        # collinear edges: cut where their ends project onto the segment
+        dd = np.einsum("ki,ki->k", d, d)
+        coll = (den == 0) & (_cross(w, d[:, None, :]) == 0)
+        for v in (va, vb):
+            tv = np.einsum("kei,ki->ke", v[None, :, :] - a[:, None, :], d) / np.where(dd > 0, dd, 1.0)[:, None]
+            cuts.append(np.where(coll & (tv > 0) & (tv < 1), tv, np.nan))
+        ts = np.concatenate([np.zeros((len(a), 1)), np.concatenate(cuts, axis=1), np.ones((len(a), 1))], axis=1)
+        ts = np.sort(ts, axis=1)                            # NaNs sort last
+        lo, hi = ts[:, :-1], ts[:, 1:]
+        valid = np.isfinite(hi) & (hi > lo)
+        # 33 points of each piece, ends included: all on the boundary (distance 0) when it runs
+        # along an edge, and never negative when it stays outside
+        frac = np.linspace(0.0, 1.0, 33)
+        tt = lo[..., None] + (np.where(valid, hi, lo) - lo)[..., None] * frac
+        pts = a[:, None, None, :] + tt[..., None] * d[:, None, None, :]
+        sd = np.where(valid[..., None], self.signed_distance(pts), np.inf)
+        deepest = sd.reshape(len(a), -1).min(axis=1)
+        return np.where(deepest < 0, deepest, 0.0)
 
     @cached_property
     def depth(self) -> float:
         """Largest distance from the boundary to an interior point (the inradius).
 
         Used to normalise penetration in the seed cost, as a circle's radius is. Found by a grid
-        search over the bounding box followed by a local Nelder-Mead polish; exact for the polygons
-        of everyday maps to about 1e-6 of their size.
+        search over the bounding box followed by five finer grids (each 8 times smaller) about the
+        deepest point so far; exact to about 1e-6 of the polygon's size.
         """
-        from scipy.optimize import minimize
-
         v = self._v
         lo, hi = v.min(axis=0), v.max(axis=0)
-        n = 48
-        xs = np.linspace(lo[0], hi[0], n)
-        ys = np.linspace(lo[1], hi[1], n)
-        grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-        sd = self.signed_distance(grid)
-        best = grid[np.argmin(sd)]
-        res = minimize(lambda x: float(self.signed_distance(x)), best, method="Nelder-Mead",
-                       options={"xatol": 1e-9 * float(np.max(hi - lo)), "fatol": 1e-12})
-        return float(max(-res.fun, -sd.min(), 0.0))
+        n = 33
+        best, best_sd = None, np.inf
+        half = 0.5 * (hi - lo)
+        centre = 0.5 * (lo + hi)
+        # a coarse grid over the box, then grids shrinking by 8 about the deepest point so far
+        for _ in range(6):
+            xs = np.linspace(centre[0] - half[0], centre[0] + half[0], n)
+            ys = np.linspace(centre[1] - half[1], centre[1] + half[1], n)
+            grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+            sd = self.signed_distance(grid)
+            k = int(np.argmin(sd))
+            if sd[k] < best_sd:
+                best, best_sd = grid[k], float(sd[k])
+            centre = best
+            half = half / 8.0
+        return float(max(-best_sd, 0.0))
 
     def is_simple(self) -> bool:
         """Whether no two non-adjacent edges meet and no adjacent edges overlap."""
@@ -244,6 +280,11 @@ class World:
     def polygons(self) -> tuple[Polygon, ...]:
         """The polygon obstacles, in file order."""
         return tuple(o for o in self.obstacles if isinstance(o, Polygon))
+
+    @cached_property
+    def polygon_boxes(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """``(lower, upper)`` corners of each polygon's bounding box, in the order of :attr:`polygons`."""
+        return tuple((np.min(p._v, axis=0), np.max(p._v, axis=0)) for p in self.polygons)
 
     @cached_property
     def grids(self) -> tuple[OccupancyGrid, ...]:
@@ -327,7 +368,8 @@ class World:
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Exact minimum signed distance from segments ``[a, b]`` ``(..., 2)`` to any obstacle.
 
-        ``inf`` where the world has no obstacles.
+        ``inf`` where the world has no obstacles. Polygons and grids are measured only for the
+        segments whose bounding box lies nearer to theirs than the nearest obstacle found so far.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -337,11 +379,22 @@ class World:
             c = self.circles
             d = point_segment_distance(c[:, :2], a[..., None, :], b[..., None, :]) - c[:, 2]
             out = np.minimum(out, d.min(axis=-1))
-        for poly in self.polygons:
-            out = np.minimum(out, poly.segment_distance(a, b))
-        for grid in self.grids:
-            out = np.minimum(out, grid.segment_distance(a, b))
-        return out
+        if not (self.polygons or self.grids):
+            return out
+        a2 = np.broadcast_to(a, shape + (2,)).reshape(-1, 2)
+        b2 = np.broadcast_to(b, shape + (2,)).reshape(-1, 2)
+        flat = out.reshape(-1).copy()
+        seg_lo, seg_hi = np.minimum(a2, b2), np.maximum(a2, b2)
+        boxes = list(zip(self.polygons, self.polygon_boxes)) + [(g, (np.array(g.extent[:2]), np.array(g.extent[2:])))
+                                                                 for g in self.grids]
+        for shape_, (lo, hi) in boxes:
+            # the gap between the boxes bounds the distance from below: where it is no smaller than
+            # the nearest obstacle so far this one cannot be the nearest, and the minimum stays exact
+            gap = np.hypot(*np.maximum(0.0, np.maximum(lo - seg_hi, seg_lo - hi)).T)
+            near = np.flatnonzero(gap < flat)
+            if len(near):
+                flat[near] = np.minimum(flat[near], shape_.segment_distance(a2[near], b2[near]))
+        return flat.reshape(shape)
 
     def polyline_clearance(self, path: np.ndarray) -> float:
         """Exact minimum signed distance from a polyline ``(n, 2)`` to any obstacle."""

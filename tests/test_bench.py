@@ -113,6 +113,7 @@ def test_failures_become_error_rows_and_the_suite_goes_on(tmp_path):
     assert "## Errors" in (tmp_path / "out" / "summary.md").read_text()
 
 
+@pytest.mark.slow  # several local pools and seconds
 def test_resume_adds_no_duplicates_and_recovers_an_interrupted_run(tmp_path):
     out = tmp_path / "out"
     first = run_suite("yarpiz", ["pso"], 2, out, method_options=OPTS, workers=1, progress=False)
@@ -140,6 +141,7 @@ def _ompl_methods():
     return ["rrtstar"] if "rrtstar" in names else []
 
 
+@pytest.mark.slow  # several local pools and seconds
 def test_ompl_log_is_read_by_ompl_benchmark_statistics(tmp_path):
     bs = pytest.importorskip("ompl._benchmark_statistics")
     methods = ["pso", "pso-spline"] + _ompl_methods()
@@ -177,6 +179,7 @@ def test_ompl_log_is_read_by_ompl_benchmark_statistics(tmp_path):
         con.close()
 
 
+@pytest.mark.slow  # child processes, ~4 s
 @pytest.mark.skipif("rrtstar" not in hp.method_names(), reason="OMPL methods not registered")
 def test_seeded_ompl_runs_are_reproducible_in_the_pool(tmp_path):
     # OMPL's seed acts once per process. max_iterations makes RRT* independent of machine speed.

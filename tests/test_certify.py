@@ -96,15 +96,27 @@ def test_curve_through_obstacle_rejected():
     assert cert.min_clearance == pytest.approx(-0.7, abs=1e-3)
 
 
-def test_grazing_curve_is_not_reported_feasible():
-    # tangent to the disk at (5, 0): distance exactly 0 = clearance, which cannot be proved
+def test_tangent_curve_is_certified_and_cutting_one_is_not():
+    # tangent to the disk at (5, 0): distance exactly 0 = clearance, contact is legal and the
+    # convex-hull proof (the control points lie on the tangent line) proves it
     curve = _line_curve(3)
     world = World((-1.0, -3.0, 11.0, 3.0), (Circle((5.0, 1.0), 1.0),))
     cert = certify_curve(curve, world, 0.0)
-    assert not cert.feasible
-    # moved away by a little, it is certified
-    world2 = World((-1.0, -3.0, 11.0, 3.0), (Circle((5.0, 1.01), 1.0),))
-    assert certify_curve(curve, world2, 0.0).feasible
+    assert cert.feasible and cert.proof == "convex hull"
+    assert cert.min_clearance == pytest.approx(0.0, abs=1e-12)
+    # the Lipschitz proof alone can never prove a tangency
+    assert not cert_lipschitz_only(curve, world, 0.0)
+    # moved into the line by a hundredth, it is refuted
+    world2 = World((-1.0, -3.0, 11.0, 3.0), (Circle((5.0, 0.99), 1.0),))
+    bad = certify_curve(curve, world2, 0.0)
+    assert not bad.feasible and bad.min_clearance < 0
+
+
+def cert_lipschitz_only(curve, world, clearance):
+    from hybridplan.certify import _lipschitz_clearance, _initial_grid
+
+    ok, bounds_ok, *_ = _lipschitz_clearance(curve, world, clearance, _initial_grid(curve, 512), 14)
+    return ok and bounds_ok
 
 
 def test_curve_leaving_bounds_rejected():
@@ -254,7 +266,27 @@ def test_menger_curvature_on_circle():
     np.testing.assert_allclose(menger_curvature(path), 1 / R, rtol=1e-12)
     np.testing.assert_allclose(menger_curvature(np.array([[0, 0], [1, 1], [2, 2.0]])), 0.0)
     world = World((-3.0, -3.0, 3.0, 3.0), ())
-    assert certify_polyline(path, world, max_curvature=0.6).feasible
-    bad = certify_polyline(path, world, max_curvature=0.4)
-    assert not bad.feasible and bad.curvature_ok is False
-    assert bad.max_curvature == pytest.approx(0.5, rel=1e-12)
+    # a polyline turns abruptly at every vertex: whatever circle its vertices lie on, its own
+    # curvature is unbounded there, so no curvature bound holds (the false claim of issue #14)
+    for kmax in (0.6, 0.4, 1e6):
+        bad = certify_polyline(path, world, max_curvature=kmax)
+        assert not bad.feasible and bad.curvature_ok is False and bad.max_curvature == np.inf
+        assert "unbounded" in bad.message
+    # a straight polyline (collinear vertices, exact zero turn) has curvature 0 everywhere
+    straight = np.array([[-2.0, -1.0], [0.0, 0.0], [2.0, 1.0]])
+    ok = certify_polyline(straight, world, max_curvature=0.1)
+    assert ok.feasible and ok.curvature_ok is True
+    # without a bound the turning polyline is fine
+    assert certify_polyline(path, world).feasible
+
+
+def test_rrtstar_polyline_with_curvature_bound_is_never_feasible():
+    """The false claim of issue #14: RRT*'s polylines turn at their vertices, so with a curvature
+    bound they must come back not feasible, however gentle the circle through three vertices."""
+    from hybridplan.assemble import finish
+    from hybridplan.scenario import Scenario
+
+    scen = Scenario("gentle", World((0.0, 0.0, 10.0, 10.0), ()), (1.0, 1.0), (9.0, 2.0), max_curvature=2.0)
+    # three distant vertices: the Menger curvature is tiny, but the vertex turns by ~20 degrees
+    res = finish(scen, "rrtstar", path=np.array([[1.0, 1.0], [5.0, 2.5], [9.0, 2.0]]))
+    assert not res.feasible and "unbounded" in res.message

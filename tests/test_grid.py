@@ -230,7 +230,7 @@ def test_segment_distance_hand_case():
     assert d[1] == pytest.approx(1.5 / math.sqrt(2))
     assert d[2] == pytest.approx(math.hypot(0.5, 0.8))  # end (0.5, 0.2) to the corner (1, 1)
     assert d[3] == pytest.approx(-0.5)  # passes through the cell's centre (a sample lands there)
-    assert d[4] < 0  # ends on the bottom edge: it meets the cell (sign exact, depth ~ 0)
+    assert d[4] == 0.0  # ends on the bottom edge: it touches the closed cell (contact, not collision)
     assert d[5] == pytest.approx(1.0 / math.sqrt(2))  # x + y = 5 passes 1/sqrt2 from the corner (2, 2)
     # the same segments reversed give the same values
     np.testing.assert_allclose(g.segment_distance(b, a)[[0, 1, 2, 5]], d[[0, 1, 2, 5]])

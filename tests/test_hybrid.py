@@ -19,25 +19,25 @@ from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, World
 
 BUILTINS = ["yarpiz", "seed-env1", "seed-env2", "seed-env3"]
-TIMINGS = ("pso", "nlp_build", "solve", "certify", "total")
-METRICS = ("ipopt_iterations", "ipopt_status", "n_control_points", "n_samples", "refine_rounds")
+TIMINGS = ("pso", "graph", "corridor", "certify", "total")
+METRICS = ("ipopt_iterations", "qp_iterations", "n_control_points", "route", "corridor_status")
 
 
 @pytest.mark.parametrize("name", BUILTINS)
 def test_hybrid_builtin_certified_and_not_longer_than_pso(name):
     res = plan(name, "hybrid", seed=1)
     assert res.feasible and res.status == Status.SOLVED, res.message
-    assert certify_curve(res.curve, load_builtin(name).world).feasible
+    cert = certify_curve(res.curve, load_builtin(name).world)
+    assert cert.feasible and cert.proof == "convex hull"  # feasible by construction
     pso = res.stages["pso"]
-    assert pso.method == "pso" and res.stages["refine"].method == "refine"
+    assert pso.method == "pso" and res.stages["refine"].method == "corridor"
     if pso.feasible:
         assert res.length <= pso.length + 1e-9
     for k in TIMINGS:
         assert k in res.timings
     for k in METRICS:
         assert k in res.metrics
-    if res.metrics.get("gap_pct") is not None:
-        assert res.metrics["gap_pct"] < 3.0
+    assert res.metrics["gap_pct"] < 0.3
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -54,7 +54,7 @@ def test_same_seed_same_result():
     b = plan("seed-env2", "hybrid", seed=7)
     np.testing.assert_array_equal(a.curve.control_points, b.curve.control_points)
     assert a.length == b.length and a.feasible == b.feasible
-    assert a.metrics["ipopt_iterations"] == b.metrics["ipopt_iterations"]
+    assert a.metrics["qp_iterations"] == b.metrics["qp_iterations"]
 
 
 def test_walled_off_goal_infeasible():
@@ -141,45 +141,56 @@ def test_homotopy_signature_sides_of_disk():
     assert H.homotopy_signature(above, scen) == H.homotopy_signature(above2, scen)
 
 
+def _broken_corridor(scenario, route, options=None, *, deadline=None, degree=3):
+    """A corridor refinement that 'fails': the straight line start -> goal, through the obstacles."""
+    from hybridplan.search.corridor_refine import CorridorOutcome
+
+    line = R.BSplineCurve.clamped(np.array([scenario.start, scenario.goal]), 1)
+    return CorridorOutcome(line, 0, "qp_failed", "pretend failure", 0.0, [], 2)
+
+
 def test_fallback_to_pso_when_refinement_not_certified(monkeypatch):
-    real = H.refine
+    import hybridplan.hybrid_method as HM
 
-    def broken(scenario, initial, options, deadline=None):
-        out = real(scenario, initial, options, deadline=deadline)
-        # pretend IPOPT failed: same data, not certified, a curve cutting through the obstacles
-        line = R.BSplineCurve.clamped(np.array([scenario.start, scenario.goal]), 1)
-        return R.RefineOutcome(line, False, None, "Infeasible_Problem_Detected", out.ipopt_iterations, 1,
-                               out.n_control_points, out.n_samples, out.margin, out.warm_start, out.timings,
-                               0, "pretend failure", [])
-
-    monkeypatch.setattr(H, "refine", broken)
+    monkeypatch.setattr(HM, "corridor_refine", _broken_corridor)
     res = plan("seed-env1", "hybrid", seed=1)
     pso = res.stages["pso"]
-    assert not res.stages["refine"].feasible
-    if pso.feasible:
-        assert res.feasible
-        np.testing.assert_array_equal(res.curve.control_points, pso.curve.control_points)
-        assert "PSO" in res.message
-    else:
-        assert not res.feasible
+    assert pso.feasible  # the seed method solves env1
+    assert res.feasible
+    np.testing.assert_array_equal(res.curve.control_points, pso.curve.control_points)
+    assert "returning the certified PSO path" in res.message
 
 
-def test_fallback_when_refined_is_longer(monkeypatch):
-    real = H.refine
+def test_fallback_to_exact_route_when_nothing_smooth_is_certified(monkeypatch):
+    """No dead end: with neither a refined curve nor the PSO path certified, the certified exact
+    tangent-graph route (G1) comes back, and the message says which it is."""
+    import hybridplan.hybrid_method as HM
 
-    def longer(scenario, initial, options, deadline=None):
-        out = real(scenario, initial, options, deadline=deadline)
-        return R.RefineOutcome(out.curve, True, out.certificate, out.ipopt_status, out.ipopt_iterations, 1,
-                               out.n_control_points, out.n_samples, out.margin, out.warm_start, out.timings,
-                               0, out.message, out.history)
+    monkeypatch.setattr(HM, "corridor_refine", _broken_corridor)
+    scen = random_scenario(300, seed=1)  # three free PSO points cannot thread 300 circles
+    res = plan(scen, "hybrid", seed=0, options={"pso": {"pso": {"max_iter": 5}}})
+    assert not res.stages["pso"].feasible
+    assert res.feasible and res.curve is None
+    assert "exact tangent-graph route" in res.message
+    assert res.metrics["route"] == "exact-polyline"
+    assert res.metrics["gap_pct"] < 0.01
 
-    monkeypatch.setattr(H, "refine", longer)
-    monkeypatch.setattr(R.RefineOutcome, "length", property(lambda self: 1e9))
+
+def test_pso_path_kept_when_every_refined_route_is_longer(monkeypatch):
+    import hybridplan.hybrid_method as HM
+
+    real = HM.corridor_refine
+
+    def detour(scenario, route, options=None, *, deadline=None, degree=3):
+        # refine a certified detour far above the obstacles instead of the route
+        up = np.array([scenario.start, [scenario.start[0], 19.5], [scenario.goal[0], 19.5], scenario.goal])
+        return real(scenario, up, options, deadline=deadline, degree=degree)
+
+    monkeypatch.setattr(HM, "corridor_refine", detour)
     res = plan("seed-env1", "hybrid", seed=1)
-    if res.stages["pso"].feasible:
-        assert res.feasible
-        assert "longer than the certified PSO path" in res.message
-        np.testing.assert_array_equal(res.curve.control_points, res.stages["pso"].curve.control_points)
+    assert res.stages["pso"].feasible and res.feasible
+    assert "longer than the certified PSO path" in res.message
+    np.testing.assert_array_equal(res.curve.control_points, res.stages["pso"].curve.control_points)
 
 
 def test_time_limit_honoured():

@@ -2,19 +2,25 @@
 
 Budgets are 0.2-0.4 s so the whole file runs in well under a minute. Feasibility claims are checked
 here independently of the project's certifier (exact segment distances written in this file).
+Tests that start a child interpreter per plan (the default isolation) are marked ``slow``; the quick
+loop (``pytest -m "not slow"``) covers every planner in-process.
 """
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import subprocess
 import sys
 import textwrap
+import threading
+import time
 
 import numpy as np
 import pytest
 
 pytest.importorskip("ompl")
 
+import hybridplan.baselines.ompl as ompl_module  # noqa: E402
 from hybridplan.assemble import finish  # noqa: E402
 from hybridplan.baselines.ompl import PLANNERS, OMPLOptions  # noqa: E402
 from hybridplan.errors import OptionsError  # noqa: E402
@@ -153,6 +159,7 @@ def test_prmstar_rejects_max_iterations():
 # -- planning ------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scenario_fn", [circles_scenario, polygon_scenario], ids=["circles", "polygon"])
 @pytest.mark.parametrize("method", ALL)
 def test_planner_certified_or_honest(method, scenario_fn):
@@ -162,12 +169,14 @@ def test_planner_certified_or_honest(method, scenario_fn):
     # these worlds are easy: every planner finds a path in the budget
     assert res.feasible, res.message
     assert res.metrics["motion_check"] == "exact"
+    assert res.metrics["isolation"] == "spawn" and res.metrics["isolation_reason"] is None
     t1 = res.metrics["time_to_first_solution"]
     assert t1 is not None and 0 < t1 <= res.timings["solve"]
     for key in ("ompl_setup", "solve", "simplify", "worker_startup"):
         assert key in res.timings
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ALL)
 def test_time_budget_respected(method):
     # options.time_limit is 5 s; plan(time_limit=) must override it
@@ -181,6 +190,7 @@ def test_time_budget_respected(method):
     assert res.timings["worker_startup"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ANYTIME)
 def test_best_cost_history(method):
     res = plan(circles_scenario(), method, seed=5, time_limit=BUDGET, optimality_gap=False)
@@ -197,6 +207,7 @@ def test_best_cost_history(method):
     assert c[-1] >= np.hypot(10.0, 10.0)
 
 
+@pytest.mark.slow
 def test_callback_receives_progress():
     seen = []
     res = plan(circles_scenario(), "rrtstar", seed=5, time_limit=0.2, optimality_gap=False,
@@ -207,6 +218,7 @@ def test_callback_receives_progress():
 # -- seeding -------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_seeded_runs_reproducible_rrtconnect():
     scen = circles_scenario()
     a = plan(scen, "rrtconnect", seed=7, time_limit=BUDGET, optimality_gap=False)
@@ -218,6 +230,7 @@ def test_seeded_runs_reproducible_rrtconnect():
     assert not (a.path.shape == c.path.shape and np.array_equal(a.path, c.path))
 
 
+@pytest.mark.slow
 def test_seeded_runs_reproducible_anytime_with_iteration_cap():
     # a time budget makes the number of iterations machine-dependent; an iteration cap does not
     scen = polygon_scenario()
@@ -234,6 +247,7 @@ def test_seeded_runs_reproducible_anytime_with_iteration_cap():
 # -- exactness of motion checks ------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_coarse_ompl_motion_check_clips_and_is_reported_infeasible():
     scen = walled_scenario()
     res = plan(scen, "rrtconnect", options={"motion_check": "ompl", "check_resolution": 0.5}, seed=2,
@@ -246,6 +260,7 @@ def test_coarse_ompl_motion_check_clips_and_is_reported_infeasible():
     assert res.metrics["min_clearance"] < 0
 
 
+@pytest.mark.slow
 def test_exact_motion_check_never_crosses_the_wall():
     scen = walled_scenario()
     res = plan(scen, "rrtconnect", seed=2, time_limit=0.2, optimality_gap=False)
@@ -263,6 +278,7 @@ def test_clipping_polyline_through_finish_is_infeasible():
 # -- post-processing and results -------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_simplify_keeps_certificate_and_shortens():
     scen = polygon_scenario()
     res = plan(scen, "rrtconnect", options={"simplify": True}, seed=4, time_limit=BUDGET, optimality_gap=False)
@@ -273,6 +289,7 @@ def test_simplify_keeps_certificate_and_shortens():
     assert res.length <= res.metrics["ompl_path_length"] + 1e-9
 
 
+@pytest.mark.slow
 def test_interpolate_densifies_same_polyline():
     scen = circles_scenario()
     res = plan(scen, "rrtconnect", options={"interpolate": 60}, seed=4, time_limit=BUDGET, optimality_gap=False)
@@ -287,8 +304,13 @@ def test_in_process_isolation():
     assert_honest(res, scen)
     assert isinstance(res.metrics["seed_effective"], bool)
     assert "worker_startup" not in res.timings
+    assert res.metrics["isolation"] == "in-process"
+    assert res.metrics["isolation_reason"] == "options.isolation='none'"
+    # OMPL's seed is process-wide: a run after another in this process says it was not applied
+    assert res.metrics["seed_effective"] or "not reproducible" in res.message
 
 
+@pytest.mark.slow
 def test_hung_worker_is_killed_and_reported_failed():
     # 10 ms of slack cannot cover the start-up of a fresh interpreter: the worker is killed
     res = plan(circles_scenario(), "rrtstar", options={"worker_slack": 0.01}, seed=1, time_limit=0.1,
@@ -298,6 +320,7 @@ def test_hung_worker_is_killed_and_reported_failed():
     assert res.timings["worker_startup"] < 5.0
 
 
+@pytest.mark.slow
 def test_to_dict_has_every_key():
     res = plan(circles_scenario(), "rrtstar", seed=9, time_limit=0.2)
     d = res.to_dict()
@@ -310,6 +333,7 @@ def test_to_dict_has_every_key():
     assert d["path"][0] == [5.0, 5.0] and d["path"][-1] == [15.0, 15.0]
 
 
+@pytest.mark.slow
 def test_no_ompl_import_and_no_leak_warnings():
     # importing the registry must not import ompl; running every planner in-process must leave no
     # OMPL object alive at exit (nanobind prints "leaked" warnings otherwise)
@@ -332,3 +356,82 @@ def test_no_ompl_import_and_no_leak_warnings():
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "ok"
     assert "leaked" not in proc.stderr, proc.stderr[:500]
+
+
+# -- where a plan runs: in-process fallbacks -------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_every_planner_in_process(method):
+    # the quick loop's coverage of every planner: in-process, under OMPL's own timer
+    scen = circles_scenario()
+    res = plan(scen, method, options={"isolation": "none"}, seed=11, time_limit=0.2, optimality_gap=False)
+    assert_honest(res, scen)
+    assert res.feasible, res.message
+    assert res.metrics["isolation"] == "in-process"
+    assert res.timings["solve"] <= 1.1 * 0.2
+
+
+def test_daemonic_process_runs_in_process(monkeypatch):
+    # a default Dask worker (or a multiprocessing.Pool worker) is daemonic: no child process there
+    monkeypatch.setitem(mp.current_process()._config, "daemon", True)
+    scen = circles_scenario()
+    t0 = time.perf_counter()
+    res = plan(scen, "rrtconnect", seed=5, time_limit=0.2, optimality_gap=False)
+    assert time.perf_counter() - t0 < 5.0
+    assert_honest(res, scen)
+    assert res.feasible, res.message
+    assert res.metrics["isolation"] == "in-process"
+    assert "daemonic" in res.metrics["isolation_reason"]
+    assert "worker_startup" not in res.timings
+    assert res.metrics["seed_effective"] or "seed not applied" in res.message
+
+
+def test_in_process_watchdog_reports_a_hang_as_failed(monkeypatch):
+    release = threading.Event()
+
+    def hang(*args, **kwargs):
+        release.wait(30.0)
+        return {"error": "released"}
+
+    monkeypatch.setattr(ompl_module, "solve_ompl", hang)
+    try:
+        t0 = time.perf_counter()
+        res = plan(circles_scenario(), "rrtstar", options={"isolation": "none", "worker_slack": 0.2}, seed=1,
+                   time_limit=0.1, optimality_gap=False)
+        assert time.perf_counter() - t0 < 3.0
+    finally:
+        release.set()
+    assert res.status == Status.FAILED and not res.feasible
+    assert "watchdog" in res.message and res.metrics["isolation"] == "in-process"
+
+
+def test_child_that_cannot_start_falls_back_in_process(monkeypatch):
+    def no_processes(*args, **kwargs):
+        raise OSError("no processes here")
+
+    monkeypatch.setattr(subprocess, "Popen", no_processes)
+    scen = circles_scenario()
+    res = plan(scen, "rrtconnect", seed=2, time_limit=0.2, optimality_gap=False)
+    assert res.feasible, res.message
+    assert res.metrics["isolation"] == "in-process"
+    assert "could not be started" in res.metrics["isolation_reason"]
+    assert "no processes here" in res.metrics["isolation_reason"]
+
+
+@pytest.mark.slow
+def test_script_without_main_guard_runs_once_and_plans(tmp_path):
+    # the child interpreter never re-imports the caller's __main__, so no guard is needed
+    script = tmp_path / "no_guard.py"
+    script.write_text(textwrap.dedent(
+        """
+        import hybridplan as hp
+        print("script body ran")
+        r = hp.plan("yarpiz", method="rrtstar", seed=3, time_limit=0.3)
+        print("result", r.status.value, r.feasible, r.metrics["isolation"], r.metrics["seed_effective"])
+        """
+    ))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("script body ran") == 1, proc.stdout
+    assert "result solved True spawn True" in proc.stdout, proc.stdout + proc.stderr

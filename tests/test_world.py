@@ -303,7 +303,7 @@ def test_polygon_segment_distance_outside_is_exact(name):
     a = _points_around(verts, 200, rng, pad=2.0)
     b = _points_around(verts, 200, rng, pad=2.0)
     got = poly.segment_distance(a, b)
-    t = np.linspace(0.0, 1.0, 1025)  # contains the 33 documented samples
+    t = np.linspace(0.0, 1.0, 1025)
     dense = ref_polygon_sd((a[:, None] + t[:, None] * (b - a)[:, None]).reshape(-1, 2), verts).reshape(len(a), -1).min(1)
     n_pos = 0
     for i in range(len(a)):
@@ -314,8 +314,10 @@ def test_polygon_segment_distance_outside_is_exact(name):
             assert sampled >= got[i] - 1e-12
             assert sampled <= got[i] + h
         else:
-            # documented: the sign is exact; the value is the deepest of 33 samples (>= the true minimum)
-            assert sampled <= got[i] + 1e-12
+            # documented: the sign is exact; the value is the deepest of 33 samples of each piece
+            # between boundary crossings (>= the true minimum, which the 1-Lipschitz distance puts
+            # within h / 2 of the dense sample)
+            assert sampled <= got[i] + h
             assert got[i] <= sampled + np.linalg.norm(b[i] - a[i]) / 64 + 1e-12
             assert got[i] < 0
     assert n_pos > 30

@@ -36,6 +36,22 @@ Facts about the OMPL 2.x nanobind bindings this module relies on
 * ``ompl.util.RNG.setSeed`` is process-wide and only acts before the first random number, and OMPL
   ignores seed 0: the OMPL seed is ``seed % (2**32 - 1) + 1``. Reproducible seeded runs therefore need
   a fresh process, which ``isolation="process"`` (the default) provides.
+
+Where a plan runs (``metrics["isolation"]``)
+--------------------------------------------
+* ``"spawn"``: a fresh interpreter started with :mod:`subprocess` (``python -c``, the caller's
+  ``sys.path``; job and result are pickled through its stdin and stdout). Unlike a
+  ``multiprocessing`` ``spawn`` child it never re-imports the caller's ``__main__``, so a script
+  without an ``if __name__ == "__main__":`` guard runs once and just works. A child that does not
+  answer within ``time_limit + worker_slack`` is killed (``FAILED``); a child whose parent died exits.
+* ``"in-process"``: the planner runs in the calling process, in a watched thread:
+  ``isolation="none"``; a daemonic process (a default Dask worker, a ``multiprocessing.Pool``
+  worker), which by convention does not start children; or a child that could not be started.
+  ``solve`` then stops on OMPL's own ``timedPlannerTerminationCondition`` (and ``max_iterations``)
+  and, should it hang anyway, the caller gets ``FAILED`` after ``time_limit + worker_slack`` (the
+  thread cannot be killed and is left behind). ``metrics["isolation_reason"]`` says why. The seed
+  only acts if this process has not used OMPL yet (``metrics["seed_effective"]``; the message says
+  so when it did not).
 * A path from ``getSolutionPath()`` must be copied (``og.PathGeometric(path)``) before the planner is
   solved again or cleared; OMPL objects are released before returning, so nanobind reports no leaks
   at exit.
@@ -46,6 +62,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import math
+import threading
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -122,12 +139,13 @@ class OMPLOptions:
         re-checked segment by segment with the exact checker; a stage whose output fails is dropped
         (``metrics["simplified"]`` says which stage was kept). Its time is ``timings["simplify"]``.
     isolation : {"process", "none"}, default "process"
-        ``"process"`` runs every plan in a fresh ``spawn`` worker process, so the OMPL seed takes
+        ``"process"`` runs every plan in a fresh child interpreter, so the OMPL seed takes
         effect (seeded runs are reproducible) and a crash or hang of OMPL cannot take the caller
         down: a worker that does not answer within ``time_limit + worker_slack`` seconds is killed
-        and the result is ``FAILED``. ``"none"`` runs in the calling process: faster to start, but
-        OMPL's seed only takes effect for the first OMPL run of the process
-        (``metrics["seed_effective"]`` tells).
+        and the result is ``FAILED``. In a daemonic process (a default Dask worker) the plan runs
+        in-process instead (see the module notes; ``metrics["isolation"]`` tells which way it ran).
+        ``"none"`` runs in the calling process: faster to start, but OMPL's seed only takes effect
+        for the first OMPL run of the process (``metrics["seed_effective"]`` tells).
     motion_check : {"exact", "ompl"}, default "exact"
         ``"exact"``: motions are checked by exact segment-to-obstacle distance. ``"ompl"``: OMPL's
         discrete ``DiscreteMotionValidator`` (states every ``check_resolution`` of the space's
@@ -145,8 +163,9 @@ class OMPLOptions:
         result independent of machine speed. Not supported by ``prmstar`` (its termination condition
         must be a C++ timer, see the module notes).
     worker_slack : float, default 30.0
-        Seconds beyond ``time_limit`` that a ``"process"`` worker is given (start-up, set-up,
-        simplification) before it is considered hung and killed, > 0.
+        Seconds beyond ``time_limit`` that a child process is given (start-up, set-up,
+        simplification) before it is considered hung and killed, > 0; in-process runs are reported
+        ``FAILED`` after the same time.
     """
 
     time_limit: float = 1.0
@@ -199,6 +218,7 @@ class OMPLOptions:
 
 #: whether this process has already seeded OMPL's RNG (a later seed has no effect)
 _SEEDED_IN_PROCESS = False
+_SEED_LOCK = threading.Lock()
 
 
 def _ompl_seed(seed: int) -> int:
@@ -310,13 +330,14 @@ def solve_ompl(
     class_name, anytime = PLANNERS[planner]
     metrics: dict[str, Any] = {"motion_check": options.motion_check, "ompl_planner": class_name}
     seed_effective = False
-    if seed is not None:
-        metrics["ompl_seed"] = _ompl_seed(seed)
-        if not _SEEDED_IN_PROCESS:
-            ou.RNG.setSeed(_ompl_seed(seed))
-            seed_effective = True
-    # after any OMPL run the RNG has started, so a later seed in this process is ignored
-    _SEEDED_IN_PROCESS = True
+    with _SEED_LOCK:
+        if seed is not None:
+            metrics["ompl_seed"] = _ompl_seed(seed)
+            if not _SEEDED_IN_PROCESS:
+                ou.RNG.setSeed(_ompl_seed(seed))
+                seed_effective = True
+        # after any OMPL run the RNG has started, so a later seed in this process is ignored
+        _SEEDED_IN_PROCESS = True
     metrics["seed_effective"] = seed_effective
 
     timings: dict[str, float] = {}
@@ -430,9 +451,13 @@ def solve_ompl(
                     record(now - t_solve, float(c))
             return now >= deadline or (max_it is not None and iterations[0] >= max_it)
 
-        ptc = ob.PlannerTerminationCondition(terminate)
+        # OMPL's own timer as well as ours: the budget holds even if the Python condition is
+        # evaluated late (the watched in-process runs rely on it)
+        py_ptc = ob.PlannerTerminationCondition(terminate)
+        timed = ob.timedPlannerTerminationCondition(budget)
+        ptc = ob.plannerOrTerminationCondition(py_ptc, timed)
         status = ss.solve(ptc)
-        del ptc
+        del ptc, py_ptc, timed  # (kept alive, they would be reported as leaks at exit)
     timings["solve"] = time.perf_counter() - t_solve
     solved = bool(status is not None and ss.haveExactSolutionPath())
     if status is None:
@@ -517,59 +542,126 @@ def solve_ompl(
     }
 
 
-def _worker_entry(conn, planner: str, scenario_dict: dict, options_dict: dict, seed, budget: float) -> None:
-    """Entry point of the ``spawn`` worker: solve, send plain data back, exit."""
+#: what the child interpreter runs (``python -c``): the caller's sys.path, then the job
+_CHILD_BOOT = (
+    "import pickle, sys\n"
+    "sys.path[:] = pickle.load(sys.stdin.buffer)\n"
+    "from hybridplan.baselines.ompl import _child_main\n"
+    "_child_main()\n"
+)
+
+
+def _child_main() -> None:
+    """Entry point of the child interpreter: read the job from stdin, solve, pickle the answer to stdout."""
+    import os
+    import pickle
+    import sys
+
+    # the answer goes to the original stdout; anything printed meanwhile goes to stderr
+    sys.stdout.flush()
+    answer = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    parent = os.getppid()
+
+    def orphan_watch() -> None:  # never outlive the caller (a killed Dask worker, say)
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(3)
+
+    threading.Thread(target=orphan_watch, daemon=True).start()
     try:
+        planner, scenario_dict, options_dict, seed, budget = pickle.load(sys.stdin.buffer)
         scenario = Scenario.from_dict(scenario_dict)
         out = solve_ompl(planner, scenario, OMPLOptions(**options_dict), seed, budget)
-    except BaseException as exc:  # report, never hang the parent
+    except BaseException as exc:  # report, never leave the parent guessing
         import traceback
 
         out = {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
-    try:
-        conn.send(out)
-    finally:
-        conn.close()
+    pickle.dump(out, answer)
+    answer.close()
+
+
+class _ChildStartError(RuntimeError):
+    """The child interpreter could not be started (then the plan runs in-process)."""
 
 
 def _solve_isolated(planner: str, scenario: Scenario, options: OMPLOptions, seed, budget: float) -> dict:
-    """Run :func:`solve_ompl` in a fresh ``spawn`` process with a hard timeout."""
-    import multiprocessing as mp
+    """Run :func:`solve_ompl` in a fresh child interpreter with a hard timeout."""
+    import multiprocessing.spawn
+    import pickle
+    import subprocess
+    import sys
 
-    ctx = mp.get_context("spawn")
-    recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(
-        target=_worker_entry,
-        args=(send, planner, scenario.to_dict(), dataclasses.asdict(options), seed, budget),
-        daemon=True,
-        name=f"hybridplan-ompl-{planner}",
-    )
+    job = (planner, scenario.to_dict(), dataclasses.asdict(options), seed, budget)
+    data = pickle.dumps(list(sys.path)) + pickle.dumps(job)
+    flags = getattr(subprocess, "_args_from_interpreter_flags", lambda: [])()
+    cmd = [multiprocessing.spawn.get_executable(), *flags, "-c", _CHILD_BOOT]
     hard = budget + float(options.worker_slack)
     t0 = time.perf_counter()
-    out: dict | None = None
-    failure = ""
     try:
-        proc.start()
-        send.close()  # so that a dead child shows as EOF here
-        if recv.poll(hard):
-            try:
-                out = recv.recv()
-            except EOFError:
-                failure = "the OMPL worker process died without answering"
-        else:
-            failure = f"the OMPL worker process did not answer within {hard:g} s and was killed"
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    except OSError as exc:
+        raise _ChildStartError(f"{type(exc).__name__}: {exc}") from exc
+    failure = ""
+    answer = b""
+    try:
+        answer, _ = proc.communicate(data, timeout=hard)
+    except subprocess.TimeoutExpired:
+        failure = f"the OMPL worker process did not answer within {hard:g} s and was killed"
     finally:
-        wall = time.perf_counter() - t0
-        proc.join(timeout=5.0)
-        if proc.is_alive():
+        if proc.poll() is None:  # timed out, or the caller was interrupted
             proc.kill()
-            proc.join()
-        recv.close()
+            proc.communicate()
+    wall = time.perf_counter() - t0
+    out = None
+    if not failure:
+        try:
+            out = pickle.loads(answer)
+        except Exception:
+            failure = "the OMPL worker process died without answering"
     if out is None:
-        code = proc.exitcode
+        code = proc.returncode
         return {"error": failure + (f" (exit code {code})" if code not in (None, 0) else ""), "wall": wall}
     out["wall"] = wall
     return out
+
+
+def _solve_in_process(planner: str, scenario: Scenario, options: OMPLOptions, seed, budget: float,
+                      callback) -> dict:
+    """Run :func:`solve_ompl` here, in a thread watched for ``budget + worker_slack`` seconds."""
+    box: dict[str, dict] = {}
+
+    def target() -> None:
+        try:
+            box["out"] = solve_ompl(planner, scenario, options, seed, budget, on_progress=callback)
+        except Exception as exc:  # an OMPL binding error is a solver failure, not an input error
+            box["out"] = {"error": f"{type(exc).__name__}: {exc}"}
+
+    hard = budget + float(options.worker_slack)
+    t0 = time.perf_counter()
+    worker = threading.Thread(target=target, daemon=True, name=f"hybridplan-ompl-{planner}")
+    worker.start()
+    worker.join(hard)
+    wall = time.perf_counter() - t0
+    if worker.is_alive():
+        return {"error": f"the in-process OMPL planner did not finish within {hard:g} s "
+                         "(watchdog; its thread is left running)", "wall": wall}
+    out = box.get("out") or {"error": "the in-process OMPL planner thread ended without an answer"}
+    out["wall"] = wall
+    return out
+
+
+def _where(options: OMPLOptions) -> tuple[str, str | None]:
+    """``("spawn", None)`` or ``("in-process", reason)``."""
+    import multiprocessing as mp
+
+    if options.isolation == "none":
+        return "in-process", "options.isolation='none'"
+    if mp.current_process().daemon:
+        return "in-process", ("this is a daemonic process (e.g. a default Dask worker), "
+                              "which does not start child processes")
+    return "spawn", None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -586,26 +678,30 @@ def _run(planner: str, scenario: Scenario, options: OMPLOptions, *, seed, time_l
             options.max_iterations,
         )
     budget = float(time_limit) if time_limit is not None else float(options.time_limit)
-    if options.isolation == "process":
-        out = _solve_isolated(planner, scenario, options, seed, budget)
-    else:
-        t0 = time.perf_counter()
+    where, reason = _where(options)
+    out = None
+    if where == "spawn":
         try:
-            out = solve_ompl(planner, scenario, options, seed, budget, on_progress=callback)
-        except Exception as exc:  # an OMPL binding error is a solver failure, not an input error
-            out = {"error": f"{type(exc).__name__}: {exc}"}
-        out["wall"] = time.perf_counter() - t0
+            out = _solve_isolated(planner, scenario, options, seed, budget)
+        except _ChildStartError as exc:
+            where, reason = "in-process", f"the OMPL child process could not be started ({exc})"
+    if out is None:
+        out = _solve_in_process(planner, scenario, options, seed, budget, callback)
+    spawned = where == "spawn"
 
-    base_metrics = {"motion_check": options.motion_check, "isolation": options.isolation}
+    base_metrics = {"motion_check": options.motion_check, "isolation": where, "isolation_reason": reason}
     if "error" in out:
-        timings = {"worker_startup": out["wall"]} if options.isolation == "process" else {}
+        timings = {"worker_startup": out["wall"]} if spawned else {}
         return finish(
             scenario, planner, status=Status.FAILED, message=out["error"], timings=timings, seed=seed,
             options=options, metrics={**base_metrics, "time_to_first_solution": None},
             history={"time": [], "best_cost": []},
         )
+    if seed is not None and not out["metrics"]["seed_effective"]:
+        out["message"] += ("; OMPL seed not applied (its RNG is process-wide and was already used in this "
+                           "process): this seeded run is not reproducible")
     timings = dict(out["timings"])
-    if options.isolation == "process":
+    if spawned:
         # spawn, interpreter and module imports, pickling: everything the worker did not spend planning
         timings["worker_startup"] = max(0.0, out["wall"] - out["work_time"])
         if callback is not None:  # progress cannot cross the process boundary live: replay it

@@ -206,26 +206,8 @@ def describe_exception(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-#: methods that run OMPL in a child process unless ``isolation="none"``
+#: methods that run OMPL in a child process unless ``isolation="none"`` (or in a daemonic worker)
 OMPL_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "prmstar", "rrtconnect")
-
-
-class WorkerConfigError(RuntimeError):
-    """The worker process cannot run this method (e.g. a daemonic Dask worker and OMPL isolation)."""
-
-
-def _check_can_isolate(method: str, options: Any) -> None:
-    import multiprocessing as mp
-
-    if method not in OMPL_METHODS or not mp.current_process().daemon:
-        return
-    isolation = options.get("isolation", "process") if isinstance(options, dict) else "process"
-    if isolation == "process":
-        raise WorkerConfigError(
-            "this worker is a daemonic process and cannot start the OMPL child process "
-            "(isolation='process'); start Dask workers with DASK_DISTRIBUTED__WORKER__DAEMON=False "
-            "(config distributed.worker.daemon: False)"
-        )
 
 
 def execute(spec: RunSpec) -> dict:
@@ -238,7 +220,6 @@ def execute(spec: RunSpec) -> dict:
 
     try:
         options = json.loads(spec.options) or None
-        _check_can_isolate(spec.method, options)
         result = plan(spec.scenario_ref, spec.method, options=options, seed=spec.seed,
                       time_limit=spec.time_limit, optimality_gap=spec.optimality_gap)
         row = row_from_result(spec, result)

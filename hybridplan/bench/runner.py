@@ -15,14 +15,15 @@ Execution
 Fresh processes for seeded OMPL runs
 ------------------------------------
 OMPL's seed is process-wide and only acts once per process. The OMPL methods already run every plan
-in a fresh ``spawn`` child process by default (``OMPLOptions.isolation="process"``), so they are
-reproducible in any worker that may start child processes. Runs of OMPL methods with
-``isolation="none"`` would not be: on the default local pool they are sent to a second pool with
-``max_tasks_per_child=1`` (one fresh worker per run); with a user executor this cannot be enforced
-and those rows may not be reproducible (``seed_effective`` in the method's metrics). Dask workers
-started by a nanny are *daemonic* by default and may not start child processes: set the Dask config
-``distributed.worker.daemon: False`` (environment ``DASK_DISTRIBUTED__WORKER__DAEMON=False``) for
-OMPL methods, or their runs become error rows naming the problem.
+in a fresh child process by default (``OMPLOptions.isolation="process"``), so they are reproducible
+in any worker that may start child processes. Runs of OMPL methods with ``isolation="none"`` would
+not be: on the default local pool they are sent to a second pool with ``max_tasks_per_child=1``
+(one fresh worker per run); with a user executor this cannot be enforced. Dask workers started by a
+nanny are *daemonic* by default and do not start child processes: there the OMPL methods run in the
+worker process itself, under OMPL's own time limit and a watchdog (``metrics["isolation"]`` is
+``"in-process"``), and only the first OMPL run of each worker process gets its seed (the row's
+message says when a seed was not applied). For reproducible seeded OMPL rows on Dask, start the
+workers with ``DASK_DISTRIBUTED__WORKER__DAEMON=False`` (config ``distributed.worker.daemon: False``).
 
 Output folder
 -------------

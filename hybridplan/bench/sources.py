@@ -14,6 +14,14 @@ A *source* is one of
     The scaling family: one random world (world seed 0) of each of 10, 30, 100, 300 and 1000 circles
     in 100 x 100 m, named ``scaling-N``. ``scaling@K`` gives ``K`` worlds per size
     (``scaling-N-sS``).
+``family:NAME[@K]``
+    ``K`` seeded worlds (default 20, world seeds ``0 .. K-1``) of the hard world family ``NAME``
+    (:data:`hybridplan.datasets.FAMILIES`: ``bounds-endpoints``, ``circles-contact``,
+    ``rect-passages``, ``maze``, ``slit``, ``dense-clearance``, ``dense-1000``, ``nonconvex``,
+    ``mixed-random``), labelled ``NAME-sS`` (e.g. ``maze-s3``). ``family:maze,slit@5`` is five
+    worlds of each of two families.
+``families[@K]``
+    ``K`` worlds (default 20) of every family.
 ``PATH``
     A scenario JSON file, or a folder: every ``*.json`` file in it (sorted, not recursive). A file
     that does not load still becomes a scenario of the suite (labelled by its file stem), so that
@@ -21,7 +29,8 @@ A *source* is one of
 
 On the command line several sources are given space-separated and/or comma-separated, e.g.
 ``--scenarios yarpiz,seed-env1 random:10,20@3 ./worlds``; the numbers after ``random:`` are not
-split off (``yarpiz,random:10,20,scaling`` is ``yarpiz``, ``random:10,20``, ``scaling``).
+split off (``yarpiz,random:10,20,scaling`` is ``yarpiz``, ``random:10,20``, ``scaling``), nor are
+family names after ``family:`` (``family:maze,slit@3,yarpiz`` is ``family:maze,slit@3``, ``yarpiz``).
 
 Every scenario of a suite has a *label* (the ``scenario`` column of the rows): the scenario's own
 ``name``, made unique with a ``~2``, ``~3`` ... suffix when two sources give the same name.
@@ -36,7 +45,7 @@ from typing import Any, Iterable, Mapping
 
 from ..errors import OptionsError, ScenarioError
 
-__all__ = ["ScenarioEntry", "SCALING_SIZES", "split_sources", "resolve_scenarios"]
+__all__ = ["ScenarioEntry", "SCALING_SIZES", "FAMILY_WORLDS", "split_sources", "resolve_scenarios"]
 
 #: obstacle counts of the ``scaling`` family
 SCALING_SIZES: tuple[int, ...] = (10, 30, 100, 300, 1000)
@@ -44,6 +53,12 @@ SCALING_SIZES: tuple[int, ...] = (10, 30, 100, 300, 1000)
 _RANDOM_RE = re.compile(r"^random:(\d+(?:,\d+)*)(?:@(\d+))?$")
 _SCALING_RE = re.compile(r"^scaling(?:@(\d+))?$")
 _COUNT_RE = re.compile(r"^\d+(?:@\d+)?$")
+_FAMILY_RE = re.compile(r"^family:([A-Za-z0-9_-]+(?:,[A-Za-z0-9_-]+)*)(?:@(\d+))?$")
+_FAMILIES_RE = re.compile(r"^families(?:@(\d+))?$")
+_NAME_AT_RE = re.compile(r"^([A-Za-z0-9_-]+)(?:@\d+)?$")
+
+#: worlds per family of the ``family:NAME`` and ``families`` sources when no ``@K`` is given
+FAMILY_WORLDS = 20
 
 
 @dataclass(frozen=True)
@@ -97,8 +112,34 @@ def split_sources(tokens: str | Iterable[str]) -> list[str]:
                 continue
             if out and _COUNT_RE.match(piece) and out[-1].startswith("random:") and "@" not in out[-1]:
                 out[-1] = f"{out[-1]},{piece}"
+            elif out and out[-1].startswith("family:") and "@" not in out[-1] and _is_family_piece(piece):
+                out[-1] = f"{out[-1]},{piece}"
             else:
                 out.append(piece)
+    return out
+
+
+def _is_family_piece(piece: str) -> bool:
+    from ..datasets import FAMILIES
+
+    m = _NAME_AT_RE.match(piece)
+    return bool(m) and m.group(1) in FAMILIES
+
+
+def _family_entries(names: list[str], k: int, source: str) -> list[ScenarioEntry]:
+    from ..datasets import FAMILIES, family_scenario
+
+    for name in names:
+        if name not in FAMILIES:
+            raise OptionsError("scenarios", f"family:NAME[@K] with NAME one of {', '.join(FAMILIES)}", source,
+                               detail=f"unknown family {name!r}")
+    if k < 1:
+        raise OptionsError("scenarios", "family:NAME@K / families@K with K >= 1", source)
+    out = []
+    for name in names:
+        for s in range(k):
+            scen = family_scenario(name, s)
+            out.append(ScenarioEntry(scen.name, scen.to_dict(), _n_obstacles(scen), source, scen))
     return out
 
 
@@ -128,7 +169,8 @@ def _expand(source: Any) -> list[ScenarioEntry]:
     if isinstance(source, Path):
         source = str(source)
     if not isinstance(source, str) or not source:
-        raise OptionsError("scenarios", "built-in names, 'builtins', 'random:...', 'scaling', paths or Scenarios", source)
+        raise OptionsError("scenarios", "built-in names, 'builtins', 'random:...', 'scaling', 'family:...', "
+                           "'families', paths or Scenarios", source)
     if source in builtin_names():
         scen = load_builtin(source)
         return [ScenarioEntry(source, source, _n_obstacles(scen), source, scen)]
@@ -158,6 +200,14 @@ def _expand(source: Any) -> list[ScenarioEntry]:
                 scen = random_scenario(n, seed=s, name=name)
                 out.append(ScenarioEntry(name, scen.to_dict(), n, source, scen))
         return out
+    m = _FAMILY_RE.match(source)
+    if m:
+        return _family_entries(m.group(1).split(","), int(m.group(2) or FAMILY_WORLDS), source)
+    m = _FAMILIES_RE.match(source)
+    if m:
+        from ..datasets import FAMILIES
+
+        return _family_entries(list(FAMILIES), int(m.group(1) or FAMILY_WORLDS), source)
     p = Path(source)
     if p.is_dir():
         files = sorted(f for f in p.iterdir() if f.suffix == ".json" and f.is_file())
@@ -171,7 +221,7 @@ def _expand(source: Any) -> list[ScenarioEntry]:
     raise OptionsError(
         "scenarios",
         f"a built-in ({', '.join(builtin_names())}), 'builtins', 'random:N1,N2[@K]', 'scaling[@K]', "
-        "a scenario JSON file or a folder of them",
+        "'family:NAME[@K]', 'families[@K]', a scenario JSON file or a folder of them",
         source,
     )
 

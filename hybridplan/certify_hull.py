@@ -1,0 +1,206 @@
+"""The convex-hull certificate: a B-spline keeps the clearance if each span's Bezier hull does.
+
+Each knot span of a B-spline is a polynomial piece lying in the convex hull of its Bezier control
+points (:meth:`hybridplan.curves.BSplineCurve.bezier_points`). The exact distance from a convex
+polygon ``H`` to an obstacle is the least distance from the segments joining ``H``'s points (its
+edges are among them) unless the obstacle lies inside ``H``; so
+
+* every point of ``H`` in the closed bounds, and
+* every segment between two points of ``H`` at least ``clearance`` from every obstacle (exact
+  segment distances of :meth:`hybridplan.world.World.segment_clearance`), and no circle centre,
+  polygon vertex or occupied cell inside ``H``
+
+prove the whole span feasible, contact included: a curve that touches the clearance boundary is
+proved as soon as its hull does (the corridor refinement builds curves that way). Spans not proved
+are split in two by de Casteljau's algorithm (the hulls shrink quadratically towards the curve)
+up to ``max_depth`` times; a span whose end point (a point of the curve) violates the clearance
+refutes the curve.
+
+Distances are compared with a rounding slack of :func:`contact_tolerance` (``1e-12`` of the
+world's scale), so that a point placed exactly on the clearance boundary (a start at the
+clearance from an obstacle, a path along the bounds) counts as touching, not as colliding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from .world import World
+
+__all__ = ["HullProof", "prove_hull", "contact_tolerance", "points_inside_hulls"]
+
+
+def contact_tolerance(world: World) -> float:
+    """Rounding slack of every distance comparison: ``1e-12`` of the world's scale."""
+    return 1e-12 * max(world.size, float(np.max(np.abs(world.bounds))))
+
+
+@dataclass(frozen=True)
+class HullProof:
+    """Outcome of :func:`prove_hull`.
+
+    Attributes
+    ----------
+    proved : bool
+        Clearance and bounds proved for the whole curve.
+    refuted : bool
+        A point of the curve is closer than the clearance or outside the bounds.
+    min_clearance : float
+        Lower bound of the curve's distance to the obstacles (over the proved hulls), or the
+        violating point's distance when refuted.
+    bounds_ok : bool
+    n_hulls : int
+        Hulls tested in all.
+    """
+
+    proved: bool
+    refuted: bool
+    min_clearance: float
+    bounds_ok: bool
+    n_hulls: int
+
+
+def points_inside_hulls(hulls: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Whether each point lies strictly inside its hull: ``hulls (S, m, 2)``, ``points (S, 2)`` -> ``(S,)``."""
+    m = hulls.shape[1]
+    out = np.zeros(len(points), dtype=bool)
+    for a, b, c in combinations(range(m), 3):
+        pa, pb, pc = hulls[:, a], hulls[:, b], hulls[:, c]
+        d1 = _cross(pb - pa, points - pa)
+        d2 = _cross(pc - pb, points - pb)
+        d3 = _cross(pa - pc, points - pc)
+        out |= ((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))
+    return out
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _contains_obstacle(world: World, hulls: np.ndarray) -> np.ndarray:
+    """Whether an obstacle lies (partly) inside a hull without reaching its edges, ``(S,)``."""
+    out = np.zeros(len(hulls), dtype=bool)
+    lo, hi = hulls.min(axis=1), hulls.max(axis=1)
+    marks = [c[:2] for c in world.circles] + [v for poly in world.polygons for v in np.asarray(poly.vertices)[:1]]
+    for g in world.grids:
+        marks.extend(_grid_marks(g, lo, hi))
+    if not marks:
+        return out
+    pts = np.asarray(marks, dtype=float)
+    inbox = np.all((pts[None, :, :] >= lo[:, None, :]) & (pts[None, :, :] <= hi[:, None, :]), axis=-1)
+    s_idx, p_idx = np.nonzero(inbox)
+    if len(s_idx):
+        inside = points_inside_hulls(hulls[s_idx], pts[p_idx])
+        out[s_idx[inside]] = True
+    return out
+
+
+def _grid_marks(grid, lo: np.ndarray, hi: np.ndarray) -> list:
+    """Centres of the occupied cells inside the union of the hulls' boxes (an occupied square
+    inside a hull that no hull edge reaches contains its centre strictly inside the hull)."""
+    x0, y0 = np.min(lo, axis=0)
+    x1, y1 = np.max(hi, axis=0)
+    rows, cols = grid.cell_index(np.array([[x0, y0], [x1, y1]]))
+    r0, r1 = sorted((int(rows[0]), int(rows[1])))
+    c0, c1 = sorted((int(cols[0]), int(cols[1])))
+    nr, nc = grid.shape
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1, nr - 1), min(c1, nc - 1)
+    if r1 < r0 or c1 < c0 or (r1 - r0 + 1) * (c1 - c0 + 1) > 250_000:
+        return []
+    occ = np.asarray(grid.occupied)[r0 : r1 + 1, c0 : c1 + 1]
+    rr, cc = np.nonzero(occ)
+    return list(grid.cell_centers(rr + r0, cc + c0))
+
+
+def _hull_distances(world: World, hulls: np.ndarray) -> np.ndarray:
+    """Exact distance from each hull to the nearest obstacle (negative when they overlap), ``(S,)``."""
+    m = hulls.shape[1]
+    i, j = np.array(list(combinations(range(m), 2))).T
+    if not world.obstacles:
+        return np.full(len(hulls), np.inf)
+    d = world.segment_clearance(hulls[:, i], hulls[:, j]).min(axis=1)
+    inside = _contains_obstacle(world, hulls)
+    d[inside] = np.minimum(d[inside], -np.finfo(float).tiny)
+    return d
+
+
+def _split(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """De Casteljau split of Bezier pieces ``(S, m, 2)`` at their midpoints."""
+    left, right = [b[:, 0]], [b[:, -1]]
+    cur = b
+    while cur.shape[1] > 1:
+        cur = 0.5 * (cur[:, :-1] + cur[:, 1:])
+        left.append(cur[:, 0])
+        right.append(cur[:, -1])
+    return np.stack(left, axis=1), np.stack(right[::-1], axis=1)
+
+
+def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth: int = 8,
+               tighten: int = 10) -> HullProof:
+    """Prove the pieces ``bezier (n_spans, p + 1, 2)`` keep ``clearance`` and the bounds.
+
+    Parameters
+    ----------
+    bezier : ndarray (n_spans, p + 1, 2)
+        Bezier control points of each piece of the curve.
+    world : World
+    clearance : float
+    max_depth : int
+        Splits per piece before giving up (the curve is then neither proved nor refuted here).
+    tighten : int
+        Once proved, rounds of splitting the pieces nearest an obstacle to tighten the reported
+        lower bound of the clearance.
+    """
+    tol = contact_tolerance(world)
+    x0, y0, x1, y1 = world.bounds
+    cur = np.asarray(bezier, dtype=float)
+    proved_pieces, proved_d = [], []
+    n = 0
+    for depth in range(max_depth + 1):
+        n += len(cur)
+        d = _hull_distances(world, cur)
+        inb = np.all((cur[..., 0] >= x0 - tol) & (cur[..., 0] <= x1 + tol)
+                     & (cur[..., 1] >= y0 - tol) & (cur[..., 1] <= y1 + tol), axis=1)
+        ok = (d >= clearance - tol) & inb
+        proved_pieces.append(cur[ok])
+        proved_d.append(d[ok])
+        bad = cur[~ok]
+        if not len(bad):
+            pieces, dist = np.concatenate(proved_pieces), np.concatenate(proved_d)
+            lower, extra = _tighten(world, pieces, dist, tighten)
+            return HullProof(True, False, lower, True, n + extra)
+        # end points of a piece are points of the curve: a violation there is a refutation
+        ends = bad[:, [0, -1]].reshape(-1, 2)
+        end_clear = world.clearance(ends) if world.obstacles else np.full(len(ends), np.inf)
+        end_in = world.bounds_margin(ends) >= -tol
+        if np.any(end_clear < clearance - tol) or not np.all(end_in):
+            return HullProof(False, True, float(end_clear.min()), bool(np.all(end_in)), n)
+        if depth == max_depth:
+            break
+        left, right = _split(bad)
+        cur = np.concatenate([left, right])
+    lower = float(np.concatenate(proved_d).min(initial=np.inf))
+    return HullProof(False, False, lower, False, n)
+
+
+def _tighten(world: World, pieces: np.ndarray, dist: np.ndarray, rounds: int, width: int = 8) -> tuple[float, int]:
+    """A tighter lower bound: the pieces nearest an obstacle are split ``rounds`` times (a child's
+    hull lies inside its parent's, so the bound only grows). Returns ``(bound, hulls tested)``."""
+    n = 0
+    if not np.isfinite(dist).any():
+        return float(dist.min(initial=np.inf)), n
+    for _ in range(rounds):
+        near = np.argsort(dist, kind="stable")[:width]
+        left, right = _split(pieces[near])
+        kids = np.concatenate([left, right])
+        kd = _hull_distances(world, kids)
+        n += len(kids)
+        keep = np.ones(len(pieces), dtype=bool)
+        keep[near] = False
+        pieces = np.concatenate([pieces[keep], kids])
+        dist = np.concatenate([dist[keep], kd])
+    return float(dist.min(initial=np.inf)), n

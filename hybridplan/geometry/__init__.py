@@ -1,0 +1,1 @@
+"""Geometry kernels below the problem layer: convex decomposition and separating half-planes."""

@@ -1,0 +1,243 @@
+"""Separating half-planes between small convex point sets and inflated obstacles.
+
+For a unit normal ``n`` and an obstacle ``O`` grown by the clearance ``c`` the half-plane
+
+.. math:: H(n) = \\{x : n \\cdot x \\ge h_O(n) + c\\}, \\qquad h_O(n) = \\max_{y \\in O} n \\cdot y,
+
+never meets the interior of ``O + B_c`` (``h_O`` is the support function, and that of ``O + B_c`` is
+``h_O(n) + c``), whatever ``n`` is. The choice of ``n`` only decides how much room ``H(n)`` leaves to
+the point set ``Q`` it should contain: the best normal maximises the *gap*
+``min_{x in Q} n . x - h_O(n)``, which for disjoint convex sets is the direction between their
+closest points (the separating hyperplane theorem). When the sets touch or overlap that direction
+is undefined, so edge normals of both sets are tried too (the separating axis theorem) and the
+largest gap wins. Contact is legal: a point exactly on the boundary of ``H`` keeps the clearance
+exactly.
+
+Obstacles are circles (support ``n . centre + r``) and convex pieces of polygons (support the
+largest ``n . v`` over the piece's vertices); occupied grid cells are squares, i.e. convex pieces.
+Point sets are the control points of B-spline spans, shape ``(n_sets, m, 2)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from itertools import combinations
+
+import numpy as np
+
+from .decompose import convex_pieces
+
+__all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes"]
+
+
+@dataclass(frozen=True, eq=False)
+class ConvexObstacles:
+    """A world's obstacles as convex sets, in the coordinates ``(p - centre) / scale``.
+
+    Attributes
+    ----------
+    centers : ndarray (n_circles, 2)
+    radii : ndarray (n_circles,)
+    pieces : ndarray (n_pieces, E, 2)
+        Counter-clockwise vertices, padded by repeating the last vertex.
+    piece_sizes : ndarray (n_pieces,) of int
+    piece_centers, piece_radii : ndarray
+        Bounding circles of the pieces (for the spatial index).
+    """
+
+    centers: np.ndarray
+    radii: np.ndarray
+    pieces: np.ndarray
+    piece_sizes: np.ndarray
+    piece_centers: np.ndarray
+    piece_radii: np.ndarray
+    circle_tree: object
+    piece_tree: object
+
+    @property
+    def r_max(self) -> float:
+        return float(self.radii.max(initial=0.0))
+
+    @property
+    def piece_r_max(self) -> float:
+        return float(self.piece_radii.max(initial=0.0))
+
+
+def _pad_pieces(raw: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    if not raw:
+        return np.zeros((0, 3, 2)), np.zeros(0, dtype=int)
+    e = max(len(p) for p in raw)
+    out = np.empty((len(raw), e, 2))
+    for k, p in enumerate(raw):
+        out[k, : len(p)] = p
+        out[k, len(p):] = p[-1]
+    return out, np.array([len(p) for p in raw])
+
+
+def _tree(points: np.ndarray):
+    from scipy.spatial import cKDTree
+
+    return cKDTree(points) if len(points) else None
+
+
+@lru_cache(maxsize=32)
+def _cached(world, cx: float, cy: float, scale: float, extra: tuple) -> ConvexObstacles:
+    centre = np.array([cx, cy])
+    c = world.circles
+    centers = (c[:, :2] - centre) / scale
+    radii = c[:, 2] / scale
+    raw = [(piece - centre) / scale for poly in world.polygons for piece in convex_pieces(poly)]
+    raw += [np.asarray(p, dtype=float) for p in extra]
+    pieces, sizes = _pad_pieces(raw)
+    if len(pieces):
+        lo, hi = pieces.min(axis=1), pieces.max(axis=1)
+        pc = 0.5 * (lo + hi)
+        pr = np.linalg.norm(pieces - pc[:, None, :], axis=-1).max(axis=1)
+    else:
+        pc, pr = np.zeros((0, 2)), np.zeros(0)
+    return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc))
+
+
+def convex_obstacles(world, centre, scale: float, extra_pieces: tuple = ()) -> ConvexObstacles:
+    """The circles and convex polygon pieces of ``world`` in normalised coordinates (cached).
+
+    ``extra_pieces`` are further convex pieces already in normalised coordinates (e.g. occupied
+    grid squares near a route), as a tuple of ``(k, 2)`` arrays.
+    """
+    return _cached(world, float(centre[0]), float(centre[1]), float(scale), tuple(extra_pieces))
+
+
+def _closest_on_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Closest points to ``p`` on segments ``[a, b]`` (broadcast, ``(..., 2)``)."""
+    ab = b - a
+    den = np.einsum("...i,...i->...", ab, ab)
+    t = np.einsum("...i,...i->...", p - a, ab) / np.where(den > 0, den, 1.0)
+    return a + np.clip(t, 0.0, 1.0)[..., None] * ab
+
+
+def _pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
+    i, j = np.triu_indices(m, k=1)
+    return i, j
+
+
+def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    nrm = np.linalg.norm(v, axis=-1)
+    ok = nrm > 1e-300
+    return v / np.where(ok, nrm, 1.0)[..., None], ok
+
+
+def _circle_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, o_idx: np.ndarray, clearance: float):
+    q = sets[s_idx]                                   # (P, m, 2)
+    o = obs.centers[o_idx]                            # (P, 2)
+    i, j = _pairs(q.shape[1])
+    cand = _closest_on_segments(o[:, None, :], q[:, i], q[:, j])  # (P, npairs, 2)
+    d = np.linalg.norm(cand - o[:, None, :], axis=-1)
+    k = np.argmin(d, axis=1)
+    p = cand[np.arange(len(k)), k]
+    n, ok = _unit(p - o)
+    # inside the hull, or the hull passes through the centre: push away from the centre of mass
+    inside = _inside_hull(q, o) | ~ok
+    if np.any(inside):
+        alt, ok2 = _unit(q[inside].mean(axis=1) - o[inside])
+        alt[~ok2] = (1.0, 0.0)
+        n[inside] = alt
+    b = np.einsum("ij,ij->i", n, o) + obs.radii[o_idx] + clearance
+    return n, b
+
+
+def _inside_hull(q: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Whether points ``x`` (P, 2) lie strictly inside the convex hull of ``q`` (P, m, 2)."""
+    m = q.shape[1]
+    out = np.zeros(len(x), dtype=bool)
+    if m < 3:
+        return out
+    # a point is inside the hull iff it is strictly inside one of the triangles of its points
+    for a, b, c in combinations(range(m), 3):
+        pa, pb, pc = q[:, a], q[:, b], q[:, c]
+        d1 = _cross(pb - pa, x - pa)
+        d2 = _cross(pc - pb, x - pb)
+        d3 = _cross(pa - pc, x - pc)
+        out |= ((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))
+    return out
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_idx: np.ndarray, clearance: float):
+    q = sets[s_idx]                                   # (P, m, 2)
+    v = obs.pieces[k_idx]                             # (P, E, 2)
+    w = np.roll(v, -1, axis=1)
+    # the last real vertex closes the piece: fix the wrap edge of padded pieces
+    sizes = obs.piece_sizes[k_idx]
+    rows = np.arange(len(k_idx))
+    w[rows, sizes - 1] = v[rows, 0]
+    i, j = _pairs(q.shape[1])
+    # candidate 1: closest points (vertices of q to edges of v, vertices of v to pair segments of q)
+    c1 = _closest_on_segments(q[:, :, None, :], v[:, None, :, :], w[:, None, :, :])   # (P, m, E, 2)
+    d1 = q[:, :, None, :] - c1
+    c2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :])   # (P, E, npairs, 2)
+    d2 = c2 - v[:, :, None, :]
+    dirs = np.concatenate([d1.reshape(len(q), -1, 2), d2.reshape(len(q), -1, 2)], axis=1)
+    k = np.argmin(np.einsum("pki,pki->pk", dirs, dirs), axis=1)
+    closest, closest_ok = _unit(dirs[rows, k])
+    # candidates 2 and 3: outward edge normals of the piece, both normals of q's pair segments
+    e = w - v
+    edge_n, edge_ok = _unit(np.stack([e[..., 1], -e[..., 0]], axis=-1))
+    s = q[:, j] - q[:, i]
+    seg_n, seg_ok = _unit(np.stack([s[..., 1], -s[..., 0]], axis=-1))
+    cands = np.concatenate([closest[:, None, :], edge_n, seg_n, -seg_n], axis=1)     # (P, C, 2)
+    valid = np.concatenate([closest_ok[:, None], edge_ok, seg_ok, seg_ok], axis=1)
+    support = np.einsum("pci,pvi->pcv", cands, v).max(axis=-1)
+    low = np.einsum("pci,pmi->pcm", cands, q).min(axis=-1)
+    gap = np.where(valid, low - support, -np.inf)
+    best = np.argmax(gap, axis=1)
+    n = cands[rows, best]
+    b = support[rows, best] + clearance
+    return n, b
+
+
+def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, reach: float):
+    """Half-planes separating each point set from every inflated obstacle within ``reach`` of it.
+
+    Parameters
+    ----------
+    sets : ndarray (n_sets, m, 2)
+        Point sets (normalised coordinates), e.g. the control points of each B-spline span.
+    obs : ConvexObstacles
+    clearance : float
+        Normalised clearance ``c``; the planes exclude every obstacle grown by ``c``.
+    reach : float
+        Obstacles farther than ``reach`` (from every point of a set's bounding circle, grown
+        obstacle included) get no plane for that set.
+
+    Returns
+    -------
+    set_index : ndarray (n_planes,) of int
+    normals : ndarray (n_planes, 2)
+        Unit normals ``n``; the plane is ``n . x >= offset``.
+    offsets : ndarray (n_planes,)
+    """
+    sets = np.asarray(sets, dtype=float)
+    centre = 0.5 * (sets.min(axis=1) + sets.max(axis=1))
+    radius = np.linalg.norm(sets - centre[:, None, :], axis=-1).max(axis=1)
+    out_s, out_n, out_b = [], [], []
+    for tree, r_max, fn in ((obs.circle_tree, obs.r_max, _circle_planes),
+                            (obs.piece_tree, obs.piece_r_max, _piece_planes)):
+        if tree is None:
+            continue
+        hits = tree.query_ball_point(centre, radius + reach + r_max + clearance)
+        counts = np.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
+        if not counts.sum():
+            continue
+        s_idx = np.repeat(np.arange(len(sets)), counts)
+        o_idx = np.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+        n, b = fn(sets, obs, s_idx, o_idx, clearance)
+        out_s.append(s_idx)
+        out_n.append(n)
+        out_b.append(b)
+    if not out_s:
+        return np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0)
+    return np.concatenate(out_s), np.concatenate(out_n), np.concatenate(out_b)

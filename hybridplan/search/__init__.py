@@ -1,0 +1,1 @@
+"""Search: routes, corridors and their refinement (algorithms on plain data)."""

@@ -1,0 +1,198 @@
+"""The convex subproblem of the corridor refinement: a QP over the control points.
+
+.. math::
+
+    \\min_{P_1..P_{n-2}} \\sum_i |P_{i+1} - P_i|^2 + w \\sum_i |P_{i+1} - 2 P_i + P_{i-1}|^2
+    \\quad\\text{s.t.}\\quad n_{jk} \\cdot P_j \\ge b_{jk}, \\; lo_j \\le P_j \\le hi_j,
+
+``P_0`` and ``P_{n-1}`` fixed (start and goal). The control polygon's energy is minimised by evenly
+spaced points on the shortest polygon, and a clamped B-spline is never longer than its control
+polygon, so the objective shortens the curve; ``w`` adds a little bending energy for smoothness.
+(``M_s`` maps span ``s``'s control points to its Bezier points). Each span has exactly ``k``
+half-planes, each binding all its Bezier points (unused planes are ``0 >= -1``), so the sparsity
+depends only on ``(n, k, p)`` and its structure is built once per shape and reused.
+
+Solvers: PIQP (a sparse proximal interior-point method, the default: the problem is banded, and
+its sparse factorisation takes about 3 ms where the dense active-set solvers take 30-50 ms at 120
+control points), or a CasADi conic plugin (``daqp``, ``highs``, ``qpoases``). Whatever the solver
+returns is checked against every plane by the caller; interior-point solutions lie strictly
+inside their constraints.
+"""
+
+from __future__ import annotations
+
+import threading
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["solve_corridor_qp", "qp_solver"]
+
+_LOCK = threading.Lock()
+
+#: weight of the proximal term that makes the Hessian definite
+PROX = 1e-6
+
+
+def _energy_matrix(n: int, weight: float) -> np.ndarray:
+    d1 = np.diff(np.eye(n), axis=0)
+    m = d1.T @ d1
+    if weight > 0 and n >= 3:
+        d2 = np.diff(np.eye(n), n=2, axis=0)
+        m = m + weight * (d2.T @ d2)
+    return m
+
+
+@lru_cache(maxsize=64)
+def qp_solver(n: int, n_spans: int, k: int, degree: int, weight: float, solver: str):
+    """The conic solver and fixed data for ``n`` control points and ``k`` planes per span (cached).
+
+    Returns ``(conic, H, a_sparsity, a_order, rows, cols)``: the rows of span ``s``, plane ``j`` and
+    Bezier point ``r`` touch the coordinates of control points ``s .. s + degree``.
+    """
+    import casadi as ca
+
+    m = _energy_matrix(n, weight)
+    # the energy of a free chain is singular (moving all points together); the fixed ends remove
+    # that, but dual active-set solvers factor H itself, so a proximal term PROX |P - P_now|^2
+    # makes it definite
+    h = np.kron(2.0 * (m + PROX * np.eye(n)), np.eye(2))
+    p1 = degree + 1
+    # entry (s, j, r, i, d): row (s * k + j) * p1 + r, column 2 (s + i) + d
+    s_, j_, r_, i_, d_ = np.meshgrid(np.arange(n_spans), np.arange(k), np.arange(p1), np.arange(p1),
+                                     np.arange(2), indexing="ij")
+    rows = (((s_ * k + j_) * p1 + r_)).ravel()
+    cols = (2 * (s_ + i_) + d_).ravel()
+    order = np.lexsort((rows, cols))                  # CSC order: by column, then row
+    rs, cs = rows[order], cols[order]
+    indptr = np.searchsorted(cs, np.arange(2 * n + 1))
+    a_sp = ca.Sparsity(n_spans * k * p1, 2 * n, indptr.tolist(), rs.tolist())
+    opts = {"error_on_fail": False}
+    if solver == "daqp":
+        opts["daqp"] = {"primal_tol": 1e-12}
+    elif solver == "highs":
+        opts["highs"] = {"output_flag": False}
+    elif solver == "qpoases":
+        opts.update({"printLevel": "none", "sparse": True})
+    conic = ca.conic("corridor_qp", solver, {"h": ca.DM(h).sparsity(), "a": a_sp}, opts)
+    return conic, ca.DM(h), a_sp, order
+
+
+@lru_cache(maxsize=64)
+def _structure(n: int, n_spans: int, k: int, degree: int, weight: float):
+    """Sparse pattern of the constraint matrix over all ``2 n`` coordinates, and the interior Hessian."""
+    import scipy.sparse as sp
+
+    p1 = degree + 1
+    s_, j_, r_, i_, d_ = np.meshgrid(np.arange(n_spans), np.arange(k), np.arange(p1), np.arange(p1),
+                                     np.arange(2), indexing="ij")
+    rows = ((s_ * k + j_) * p1 + r_).ravel()
+    cols = (2 * (s_ + i_) + d_).ravel()
+    m = _energy_matrix(n, weight)
+    h_int = sp.csc_matrix(np.kron(2.0 * (m[1:-1, 1:-1] + PROX * np.eye(n - 2)), np.eye(2)))
+    return rows, cols, m, h_int
+
+
+def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight):
+    import piqp
+    import scipy.sparse as sp
+
+    n = len(ctrl)
+    n_spans, k = normals.shape[:2]
+    p1 = bezier.shape[1]
+    rows, cols, m, h_int = _structure(n, n_spans, k, p1 - 1, float(weight))
+    vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
+    a = sp.csc_matrix((vals, (rows, cols)), shape=(n_spans * k * p1, 2 * n))
+    ends = ctrl[[0, -1]]
+    rhs = lba - a[:, [0, 1]] @ ends[0] - a[:, [2 * n - 2, 2 * n - 1]] @ ends[1]
+    a_int = a[:, 2:-2]
+    g = (2.0 * (m[1:-1][:, [0, -1]] @ ends) - 2.0 * PROX * ctrl[1:-1]).reshape(-1)
+    solver = piqp.SparseSolver()
+    solver.settings.verbose = False
+    solver.settings.eps_abs = 1e-10
+    solver.settings.eps_rel = 1e-10
+    solver.setup(h_int, g, None, None, a_int, rhs, np.full(len(rhs), np.inf),
+                 lo[1:-1].reshape(-1), hi[1:-1].reshape(-1))
+    status = solver.solve()
+    name = str(status).split(".")[-1]
+    if name != "PIQP_SOLVED":
+        return ctrl.copy(), False, name
+    out = ctrl.copy()
+    out[1:-1] = np.asarray(solver.result.x).reshape(-1, 2)
+    return out, True, name
+
+
+def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
+                      lo: np.ndarray, hi: np.ndarray, *, tighten: float = 0.0, weight: float = 0.0,
+                      solver: str = "piqp") -> tuple[np.ndarray, bool, str]:
+    """One QP solve.
+
+    Parameters
+    ----------
+    ctrl : ndarray (n, 2)
+        Current control points; the first and last are held fixed.
+    bezier : ndarray (n_spans, p + 1, p + 1)
+        Span ``s``'s Bezier points are ``bezier[s] @ ctrl[s : s + p + 1]``.
+    normals : ndarray (n_spans, k, 2), offsets : ndarray (n_spans, k)
+        Every Bezier point ``b`` of span ``s`` must satisfy ``normals[s, j] . b >= offsets[s, j]``.
+    tighten : float
+        Added to every offset except those of the curve's two end points (the first Bezier point of
+        the first span and the last of the last span are the fixed start and goal, which may sit
+        exactly on a plane) and of padding rows.
+    lo, hi : ndarray (n, 2)
+        Box of each point (bounds and trust region); the ends are fixed regardless.
+
+    Returns
+    -------
+    ctrl : ndarray (n, 2)
+        The new control points (the old ones when the solve failed).
+    ok : bool
+    status : str
+    """
+    n = len(ctrl)
+    n_spans, k = normals.shape[:2]
+    p1 = bezier.shape[1]
+    lba = _row_bounds(offsets, p1, tighten).reshape(-1)
+    if solver == "piqp":
+        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight)
+    import casadi as ca
+
+    with _LOCK:
+        conic, h_dm, a_sp, order = qp_solver(n, n_spans, k, p1 - 1, float(weight), solver)
+    # value of entry (s, j, r, i, d) = normals[s, j, d] * bezier[s, r, i]
+    vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()[order]
+    lo, hi = lo.copy(), hi.copy()
+    lo[[0, -1]] = hi[[0, -1]] = ctrl[[0, -1]]
+    sol = conic(h=h_dm, g=-2.0 * PROX * ctrl.reshape(-1), a=ca.DM(a_sp, vals),
+                lba=lba, uba=np.inf,
+                lbx=lo.reshape(-1), ubx=hi.reshape(-1), x0=ctrl.reshape(-1))
+    stats = conic.stats()
+    ok = bool(stats.get("success", False))
+    status = str(stats.get("return_status", "success" if ok else "failed"))
+    if not ok:
+        return ctrl.copy(), False, status
+    out = np.asarray(sol["x"]).reshape(-1, 2).copy()
+    out[[0, -1]] = ctrl[[0, -1]]
+    return out, True, status
+
+
+def _row_bounds(offsets: np.ndarray, p1: int, tighten: float) -> np.ndarray:
+    from .corridor import PAD
+
+    lba = np.repeat(offsets[..., None], p1, axis=-1)
+    if tighten:
+        add = np.where(offsets > -PAD, tighten, 0.0)[..., None] * np.ones(p1)
+        add[0, :, 0] = 0.0
+        add[-1, :, -1] = 0.0
+        lba = lba + add
+    return lba
+
+
+def energy(ctrl: np.ndarray, weight: float = 0.0) -> float:
+    """The QP's objective at ``ctrl``."""
+    d1 = np.diff(ctrl, axis=0)
+    e = float(np.sum(d1 * d1))
+    if weight > 0 and len(ctrl) >= 3:
+        d2 = np.diff(ctrl, n=2, axis=0)
+        e += weight * float(np.sum(d2 * d2))
+    return e

@@ -1,0 +1,202 @@
+"""Corridor refinement: a route made short and smooth by convex iterations that never leave free space.
+
+:func:`corridor_refine` turns a free route (a polyline whose segments keep the clearance) into a
+cubic B-spline:
+
+1. the route becomes control points tracing it exactly (:func:`~hybridplan.search.corridor.route_control_points`):
+   the start is feasible by construction;
+2. each iteration separates every span's control points from each nearby grown obstacle by a
+   half-plane (:mod:`hybridplan.geometry.separation`), keeps the tightest ``rows_per_point``
+   planes of each control point with a trust region that makes the dropped ones unreachable
+   (:func:`~hybridplan.search.corridor.point_constraints`), and solves the QP of
+   :mod:`hybridplan.search.corridor_qp` (control-polygon energy, linear constraints);
+3. it stops when the energy no longer drops.
+
+Every iterate satisfies every plane, so by the convex-hull property every iterate's curve keeps
+the clearance and the bounds as a continuous curve (contact allowed); this is the *convex feasible
+set* scheme of Liu et al., with the safe corridors of Liu et al. 2017 rebuilt around the current
+curve at each step. All work is done in normalised coordinates ``(p - centre) / D``, ``D`` the
+world's diagonal, and every plane and bound is tightened by ``margin * D`` so that the solver's
+rounding never crosses one.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..curves import BSplineCurve
+from ..errors import OptionsError
+from ..geometry.separation import convex_obstacles, separating_planes
+from ..scenario import Scenario
+from ..validation import check_float, check_int
+from ..curves import bezier_matrices, clamped_uniform_knots
+from .corridor import route_control_points, span_constraints, span_sets
+from .corridor_qp import energy, solve_corridor_qp
+
+__all__ = ["CorridorOptions", "CorridorOutcome", "corridor_refine"]
+
+_QP_SOLVERS = ("piqp", "daqp", "highs", "qpoases")
+
+#: rounding slack (normalised units) of the check that a QP solution keeps every plane; the
+#: certificate's own slack is 1e-12 of the world's scale
+ROUNDING = 1e-14
+
+
+@dataclass(frozen=True)
+class CorridorOptions:
+    """Options of the corridor refinement.
+
+    Attributes
+    ----------
+    control_spacing : float, default 0.02
+        Largest spacing of the initial control points along the route, as a fraction of the
+        world's diagonal (at least 24 spans in all; the route's corners add points of their own).
+    rows_per_point : int, default 12
+        Half-planes kept per control point and iteration.
+    reach : float, default 0.01
+        Obstacles within this fraction of the world's diagonal of a span get a plane; the trust
+        region never lets a point move farther.
+    max_iterations : int, default 60
+    tol : float, default 1e-6
+        Stop when an iteration lowers the energy by less than this fraction.
+    smoothing : float, default 0.01
+        Weight of the control polygon's bending energy beside its length energy.
+    margin : float, default 1e-8
+        Every plane and bound is tightened by this fraction of the world's diagonal.
+    qp_solver : {"highs", "daqp", "qpoases"}, default "daqp"
+        CasADi conic plugin for the QP.
+    """
+
+    control_spacing: float = 0.02
+    rows_per_point: int = 12
+    reach: float = 0.01
+    max_iterations: int = 60
+    tol: float = 1e-6
+    smoothing: float = 0.01
+    margin: float = 1e-8
+    qp_solver: str = "piqp"
+
+    def __post_init__(self):
+        check_float(self.control_spacing, "control_spacing", 0.0, open_low=True)
+        check_int(self.rows_per_point, "rows_per_point", 1)
+        check_float(self.reach, "reach", 0.0, open_low=True)
+        check_int(self.max_iterations, "max_iterations", 0)
+        check_float(self.tol, "tol", 0.0)
+        check_float(self.smoothing, "smoothing", 0.0)
+        check_float(self.margin, "margin", 0.0)
+        if self.qp_solver not in _QP_SOLVERS:
+            raise OptionsError("qp_solver", f"one of {list(_QP_SOLVERS)}", self.qp_solver)
+
+
+@dataclass
+class CorridorOutcome:
+    """What :func:`corridor_refine` did.
+
+    Attributes
+    ----------
+    curve : BSplineCurve or None
+        The final curve (world coordinates, exact start and goal); ``None`` when the route was empty.
+    iterations : int
+        QP solves.
+    status : str
+        ``"converged"``, ``"max_iterations"``, ``"time_limit"``, ``"qp_failed"`` or ``"qp_inexact"``
+        (its solution crossed a plane); then ``curve`` is the last accepted iterate, possibly the
+        route itself.
+    message : str
+    seconds : float
+    history : list of float
+        Control-polygon length (world units) after each iteration, the route's first.
+    n_control_points : int
+    """
+
+    curve: BSplineCurve | None
+    iterations: int
+    status: str
+    message: str
+    seconds: float
+    history: list[float] = field(default_factory=list)
+    n_control_points: int = 0
+
+
+def _polygon_length(p: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOptions | None = None, *,
+                    deadline: float | None = None, degree: int = 3) -> CorridorOutcome:
+    """Refine a free route into a B-spline whose every iterate keeps the clearance.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Circles and polygons are separated exactly; occupancy grids are not handled here.
+    route : ndarray (m, 2)
+        A polyline from start to goal whose segments keep the clearance (contact allowed). A route
+        that clips an obstacle still gives a result, but then the first iterate is not feasible
+        and the certificate decides.
+    options : CorridorOptions, optional
+    deadline : float, optional
+        ``time.perf_counter()`` value after which no further iteration starts.
+    degree : int, default 3
+    """
+    t0 = time.perf_counter()
+    options = options or CorridorOptions()
+    world = scenario.world
+    x0, y0, x1, y1 = world.bounds
+    centre = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
+    scale = world.size
+    route = np.asarray(route, dtype=float)
+    if route.ndim != 2 or len(route) < 2:
+        return CorridorOutcome(None, 0, "qp_failed", "no route to refine", time.perf_counter() - t0)
+    length = _polygon_length(route)
+    spacing = min(options.control_spacing * scale, max(length, 1e-300 * scale) / 24.0)
+    P = (route_control_points(route, max(spacing, 1e-12 * scale), degree) - centre) / scale
+    obs = convex_obstacles(world, centre, scale)
+    bez = bezier_matrices(clamped_uniform_knots(len(P), degree), degree)
+    c = scenario.clearance / scale
+    reach = options.reach
+    delta = options.margin
+    blo = (np.array([x0, y0]) - centre) / scale + delta
+    bhi = (np.array([x1, y1]) - centre) / scale - delta
+    history = [_polygon_length(P) * scale]
+    e_old = energy(P, options.smoothing)
+    status, message, it = "max_iterations", "", 0
+    for it in range(1, options.max_iterations + 1):
+        if deadline is not None and time.perf_counter() >= deadline:
+            status, message, it = "time_limit", "the time limit ran out", it - 1
+            break
+        si, nn, bb = separating_planes(span_sets(P, bez), obs, c, reach)
+        rows_n, rows_b, rho = span_constraints(P, bez, si, nn, bb, options.rows_per_point, reach)
+        step = rho / np.sqrt(2.0)
+        lo = np.maximum(blo, P - step[:, None])
+        hi = np.minimum(bhi, P + step[:, None])
+        lo = np.minimum(lo, hi)
+        Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, lo, hi, tighten=delta,
+                                              weight=options.smoothing, solver=options.qp_solver)
+        if not ok:
+            # the tightening can close a passage exactly 2 * clearance wide: try without it once
+            Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, np.minimum(lo, P), np.maximum(hi, P),
+                                                  weight=options.smoothing, solver=options.qp_solver)
+        if not ok:
+            status, message, it = "qp_failed", f"the QP failed ({qp_status})", it - 1
+            break
+        # the solver's answer is trusted only where it keeps every plane (its tolerances are not ours)
+        if len(si) and float((np.einsum("qd,qrd->qr", nn, span_sets(Pn, bez)[si]) - bb[:, None]).min()) < -ROUNDING:
+            status, message, it = "qp_inexact", "the QP's solution crossed a plane; the last feasible iterate kept", it - 1
+            break
+        e_new = energy(Pn, options.smoothing)
+        P = Pn
+        history.append(_polygon_length(P) * scale)
+        if e_old - e_new <= options.tol * e_old:
+            status = "converged"
+            break
+        e_old = e_new
+    ctrl = P * scale + centre
+    ctrl[0], ctrl[-1] = scenario.start, scenario.goal
+    curve = BSplineCurve.clamped(ctrl, degree)
+    if not message:
+        message = f"{status} after {it} QP iteration(s)"
+    return CorridorOutcome(curve, it, status, message, time.perf_counter() - t0, history, len(ctrl))
