@@ -30,6 +30,7 @@ import numpy as np
 
 from .assemble import finish
 from .global_search import outcome_result, search
+from .grid_search import grid_search
 from .hybrid import PSO_TIME_SHARE, HybridOptions, run_nlp_hybrid
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
@@ -101,9 +102,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         winning refinement's.
     """
     options = coerce_options(HybridOptions, options)
-    if scenario.world.grids:
-        return run_nlp_hybrid(scenario, options, seed=seed, time_limit=time_limit, callback=callback)
-    from .oracle import cached_shortest_path
+    from .oracle import cached_shortest_path, supports
 
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
@@ -112,20 +111,30 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     pso_res = outcome_result(scenario, "pso", options.pso, seed, s)
     timings: dict[str, float] = {"pso": s.seconds, "certify": pso_res.timings.get("certify", 0.0)}
     t1 = time.perf_counter()
-    orc = cached_shortest_path(scenario)
-    timings["graph"] = time.perf_counter() - t1
     common = dict(seed=seed, options=options, stages={"pso": pso_res})
     base_metrics = {"pso_length": pso_res.length, "pso_feasible": pso_res.feasible}
-    if orc.status == "unreachable":
-        return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE,
-                      message="the exact oracle proves the goal unreachable", timings=timings,
-                      metrics={**base_metrics, "route": None}, history={"best_cost": s.history.get("best_cost", [])},
-                      **common)
-
     routes: list[tuple[str, np.ndarray]] = []
-    exact = exact_route(scenario, orc)
-    if exact is not None:
-        routes.append(("exact", exact))
+    if supports(scenario):
+        orc = cached_shortest_path(scenario)
+        verdict, why_unreachable = orc.status, "the exact oracle proves the goal unreachable"
+        exact = exact_route(scenario, orc)
+        if exact is not None:
+            routes.append(("exact", exact))
+    else:
+        orc = None
+        gs = grid_search(scenario)
+        verdict = gs.status
+        why_unreachable = ("the grid search proves the goal unreachable (start and goal are separated even in its "
+                           "over-approximation of the free space)")
+        exact = None
+        if gs.solved:
+            routes.append(("lattice", np.asarray(gs.path)))
+    timings["graph"] = time.perf_counter() - t1
+    if verdict == "unreachable":
+        return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE, message=why_unreachable,
+                      timings=timings, metrics={**base_metrics, "route": None},
+                      history={"best_cost": s.history.get("best_cost", [])}, **common)
+
     if pso_res.feasible:
         pso_route = taut_route(scenario, pso_res.path)
         if exact is None or homotopy_signature(pso_route, scenario) != homotopy_signature(exact, scenario):
@@ -169,6 +178,11 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         return finish(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
                       message=f"no refined route was certified ({why}); returning the certified PSO path",
                       metrics={**base_metrics, "route": "pso-curve", "ipopt_iterations": 0}, **common)
+    if orc is None:
+        # occupancy grids: the sampled-constraint NLP on the grid's smooth field, from the lattice route
+        return run_nlp_hybrid(scenario, options, seed=seed,
+                              time_limit=None if deadline is None else max(deadline - time.perf_counter(), 1e-3),
+                              callback=callback)
     if orc.solved and scenario.max_curvature is None:
         from .reference import GraphOptions, run_graph
 

@@ -13,8 +13,9 @@ is undefined, so edge normals of both sets are tried too (the separating axis th
 largest gap wins. Contact is legal: a point exactly on the boundary of ``H`` keeps the clearance
 exactly.
 
-Obstacles are circles (support ``n . centre + r``) and convex pieces of polygons (support the
-largest ``n . v`` over the piece's vertices); occupied grid cells are squares, i.e. convex pieces.
+Obstacles are circles (support ``n . centre + r``), convex pieces of polygons (support the
+largest ``n . v`` over the piece's vertices) and the occupied cells of grids that border free
+space (squares: support ``n . centre + h (|n_x| + |n_y|)``).
 Point sets are the control points of B-spline spans, shape ``(n_sets, m, 2)``.
 """
 
@@ -54,6 +55,9 @@ class ConvexObstacles:
     piece_radii: np.ndarray
     circle_tree: object
     piece_tree: object
+    square_centers: np.ndarray = None
+    square_half: np.ndarray = None
+    square_tree: object = None
 
     @property
     def r_max(self) -> float:
@@ -62,6 +66,10 @@ class ConvexObstacles:
     @property
     def piece_r_max(self) -> float:
         return float(self.piece_radii.max(initial=0.0))
+
+    @property
+    def square_r_max(self) -> float:
+        return float(np.sqrt(2.0) * self.square_half.max(initial=0.0)) if self.square_half is not None else 0.0
 
 
 def _pad_pieces(raw: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +104,12 @@ def _cached(world, cx: float, cy: float, scale: float, extra: tuple) -> ConvexOb
         pr = np.linalg.norm(pieces - pc[:, None, :], axis=-1).max(axis=1)
     else:
         pc, pr = np.zeros((0, 2)), np.zeros(0)
-    return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc))
+    # occupied cells of grids: only those with a free 4-neighbour can be the nearest to free space
+    sq_c = [(g._occ_boundary - centre) / scale for g in world.grids]
+    sq_h = [np.full(len(c), 0.5 * g.resolution / scale) for c, g in zip(sq_c, world.grids)]
+    sq_c = np.concatenate(sq_c) if sq_c else np.zeros((0, 2))
+    sq_h = np.concatenate(sq_h) if sq_h else np.zeros(0)
+    return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc), sq_c, sq_h, _tree(sq_c))
 
 
 def convex_obstacles(world, centre, scale: float, extra_pieces: tuple = ()) -> ConvexObstacles:
@@ -199,7 +212,69 @@ def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_i
     return n, b
 
 
-def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, reach: float):
+_SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+
+
+def _square_pieces(obs: ConvexObstacles, idx: np.ndarray) -> ConvexObstacles:
+    """The squares ``idx`` as convex pieces (a view for :func:`_piece_planes`)."""
+    v = obs.square_centers[idx][:, None, :] + obs.square_half[idx][:, None, None] * _SQUARE
+    return ConvexObstacles(obs.centers, obs.radii, v, np.full(len(idx), 4), obs.square_centers[idx],
+                           obs.square_half[idx] * np.sqrt(2.0), None, None)
+
+
+def _square_planes(sets, obs, s_idx, q_idx, clearance):
+    view = _square_pieces(obs, q_idx)
+    return _piece_planes(sets, view, s_idx, np.arange(len(q_idx)), clearance)
+
+
+def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Support ``max_{y in O} n . y`` of obstacles ``idx`` of a class in directions ``n`` (..., 2)."""
+    if kind == 0:
+        return np.einsum("...i,...i->...", n, obs.centers[idx]) + obs.radii[idx]
+    if kind == 1:
+        return np.einsum("...i,...vi->...v", n, obs.pieces[idx]).max(axis=-1)
+    c, h = obs.square_centers[idx], obs.square_half[idx]
+    return np.einsum("...i,...i->...", n, c) + h * (np.abs(n[..., 0]) + np.abs(n[..., 1]))
+
+
+def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4):
+    """Drop planes whose obstacle another plane of the same set already excludes.
+
+    Sets are visited plane by plane in order of increasing slack (the tightest first); a plane is
+    kept unless its obstacle, grown by the clearance, lies wholly beyond a plane kept before it. A
+    dropped plane's obstacle is then still separated from the set by the plane that excludes it, so
+    nothing is lost; along a wall of grid cells one plane stands for the whole wall. Sets with at
+    most ``few`` planes are left as they are.
+    """
+    order = np.lexsort((gap, set_index))
+    set_index, normals, offsets, kinds, idx, gap = (x[order] for x in (set_index, normals, offsets, kinds, idx, gap))
+    bounds = np.flatnonzero(np.diff(set_index)) + 1
+    starts = np.concatenate([[0], bounds])
+    ends = np.concatenate([bounds, [len(set_index)]])
+    keep = np.zeros(len(set_index), dtype=bool)
+    for a, b in zip(starts, ends):
+        if b - a <= few:
+            keep[a:b] = True
+            continue
+        # excluded[i, j]: obstacle j lies beyond plane i
+        sup = np.empty((b - a, b - a))
+        for kind in (0, 1, 2):
+            cols = np.flatnonzero(kinds[a:b] == kind)
+            if len(cols):
+                nn = np.broadcast_to(normals[a:b, None, :], (b - a, len(cols), 2))
+                sup[:, cols] = _support(kind, obs, np.broadcast_to(idx[a:b][cols], (b - a, len(cols))), nn)
+        excluded = sup + clearance <= offsets[a:b, None] + 1e-15
+        alive = np.ones(b - a, dtype=bool)
+        for i in range(b - a):
+            if alive[i]:
+                keep[a + i] = True
+                alive &= ~excluded[i]
+                alive[i] = False
+    return set_index[keep], normals[keep], offsets[keep]
+
+
+def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, reach: float,
+                      prune: bool = True):
     """Half-planes separating each point set from every inflated obstacle within ``reach`` of it.
 
     Parameters
@@ -212,6 +287,8 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
     reach : float
         Obstacles farther than ``reach`` (from every point of a set's bounding circle, grown
         obstacle included) get no plane for that set.
+    prune : bool
+        Drop the planes made redundant by tighter planes of the same set (see :func:`_prune`).
 
     Returns
     -------
@@ -223,9 +300,10 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
     sets = np.asarray(sets, dtype=float)
     centre = 0.5 * (sets.min(axis=1) + sets.max(axis=1))
     radius = np.linalg.norm(sets - centre[:, None, :], axis=-1).max(axis=1)
-    out_s, out_n, out_b = [], [], []
-    for tree, r_max, fn in ((obs.circle_tree, obs.r_max, _circle_planes),
-                            (obs.piece_tree, obs.piece_r_max, _piece_planes)):
+    out_s, out_n, out_b, out_k, out_i = [], [], [], [], []
+    for kind, tree, r_max, fn in ((0, obs.circle_tree, obs.r_max, _circle_planes),
+                                  (1, obs.piece_tree, obs.piece_r_max, _piece_planes),
+                                  (2, obs.square_tree, obs.square_r_max, _square_planes)):
         if tree is None:
             continue
         hits = tree.query_ball_point(centre, radius + reach + r_max + clearance)
@@ -238,6 +316,12 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
         out_s.append(s_idx)
         out_n.append(n)
         out_b.append(b)
+        out_k.append(np.full(len(s_idx), kind))
+        out_i.append(o_idx)
     if not out_s:
         return np.zeros(0, dtype=int), np.zeros((0, 2)), np.zeros(0)
-    return np.concatenate(out_s), np.concatenate(out_n), np.concatenate(out_b)
+    si, nn, bb = np.concatenate(out_s), np.concatenate(out_n), np.concatenate(out_b)
+    if prune:
+        gap = np.einsum("qi,qri->qr", nn, sets[si]).min(axis=1) - bb
+        si, nn, bb = _prune(si, nn, bb, np.concatenate(out_k), np.concatenate(out_i), obs, clearance, gap)
+    return si, nn, bb
