@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .certify import Certificate, certify_curve, certify_polyline
+from .certify import HEADING_TOLERANCE, Certificate, certify_curve, certify_polyline, heading_errors
 from .curves import BSplineCurve
 from .metrics import path_metrics, polyline_length
 from .result import PlanResult, Status
@@ -61,6 +61,19 @@ def _check_ends(cert: Certificate, ends: np.ndarray, scenario: Scenario) -> Cert
     return cert
 
 
+def _check_headings(cert: Certificate, points: np.ndarray, scenario: Scenario) -> Certificate:
+    """With headings set, the path must leave and arrive along them (exact end tangents)."""
+    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
+    if hs is None and hg is None:
+        return cert
+    err = max(heading_errors(points, hs, hg))
+    ok = err <= HEADING_TOLERANCE
+    if cert.feasible and not ok:
+        return dataclasses.replace(cert, feasible=False, heading_ok=False,
+                                   message=f"the path's end tangent misses the heading by {np.degrees(err):.3g} degrees")
+    return dataclasses.replace(cert, heading_ok=ok)
+
+
 def _combine(curve_cert: Certificate, poly_cert: Certificate) -> Certificate:
     if curve_cert.feasible and not poly_cert.feasible:
         return dataclasses.replace(
@@ -108,11 +121,19 @@ def finish(
         poly, poly_cert = dense_path(curve, scenario, densify=curve_cert.feasible)
         lo, hi = curve.domain
         cert = _check_ends(_combine(curve_cert, poly_cert), curve(np.array([lo, hi])), scenario)
+        p, kn = curve.degree, curve.knots
+        clamped = kn[0] == kn[p] and kn[-1] == kn[-p - 1]
+        # a clamped spline's end tangents are exact from its control points; otherwise sample them
+        ends = curve.control_points if clamped else np.array(
+            [curve(np.array([lo]))[0], curve(np.array([lo]))[0] + curve(np.array([lo]), 1)[0],
+             curve(np.array([hi]))[0] - curve(np.array([hi]), 1)[0], curve(np.array([hi]))[0]])
+        cert = _check_headings(cert, ends, scenario)
         length = curve.length
     elif path is not None and len(path) >= 2:
         poly = np.asarray(path, dtype=float)
         cert = certify_polyline(poly, scenario.world, scenario.clearance, scenario.max_curvature)
         cert = _check_ends(cert, poly[[0, -1]], scenario)
+        cert = _check_headings(cert, poly, scenario)
         length = polyline_length(poly)
     else:
         poly = np.zeros((0, 2))

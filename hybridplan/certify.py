@@ -45,7 +45,11 @@ from .certify_hull import contact_tolerance, prove_hull
 from .curves import BSplineCurve
 from .world import World
 
-__all__ = ["Certificate", "certify_curve", "certify_polyline", "menger_curvature"]
+__all__ = ["Certificate", "certify_curve", "certify_polyline", "menger_curvature", "end_directions", "heading_errors",
+           "HEADING_TOLERANCE"]
+
+#: largest angle (radians) between a path's end tangent and the required heading: rounding only
+HEADING_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,9 @@ class Certificate:
     proof : str
         Which proof settled the clearance: ``"convex hull"``, ``"lipschitz"``, ``"exact"``
         (polylines), or ``""`` when none did.
+    heading_ok : bool or None
+        The path leaves the start and reaches the goal along the scenario's headings (``None``
+        when it sets none).
     """
 
     feasible: bool
@@ -82,6 +89,7 @@ class Certificate:
     n_intervals: int
     message: str
     proof: str = ""
+    heading_ok: bool | None = None
 
 
 def _local_bounds(curve: BSplineCurve, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -268,6 +276,41 @@ def _certify_curvature(curve: BSplineCurve, kmax: float, grid: np.ndarray, max_d
             return True, worst, n_proved, "certified"
         a, b = np.concatenate([a, m[~proved]]), np.concatenate([m[~proved], b])
     return False, np.inf, n_proved, f"the curvature bound {kmax:g} could not be proved within {max_depth} bisections"
+
+
+def end_directions(points: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Unit tangent directions at the two ends of a clamped B-spline's control polygon or a polyline.
+
+    A clamped B-spline leaves its first control point towards the first control point that differs
+    from it (its first non-vanishing derivative there is a positive multiple of that difference),
+    and likewise at the end; a polyline's end tangents are those of its first and last segments of
+    non-zero length. So the direction is exact, not a sample. ``None`` where all points coincide.
+    """
+    pts = np.asarray(points, dtype=float)
+
+    def first(diff):
+        nz = np.flatnonzero(np.any(diff != 0.0, axis=1))
+        if not len(nz):
+            return None
+        d = diff[nz[0]]
+        return d / np.hypot(d[0], d[1])
+
+    return first(pts[1:] - pts[0]), first(pts[-1] - pts[-2::-1])
+
+
+def heading_errors(points: np.ndarray, start_heading: float | None, goal_heading: float | None) -> list[float]:
+    """Angles (radians) between the end tangents of ``points`` (see :func:`end_directions`) and the headings."""
+    d0, d1 = end_directions(points)
+    out = []
+    for d, h in ((d0, start_heading), (d1, goal_heading)):
+        if h is None:
+            continue
+        if d is None:
+            out.append(float(np.pi))
+            continue
+        u = np.array([np.cos(h), np.sin(h)])
+        out.append(float(abs(np.arctan2(d[0] * u[1] - d[1] * u[0], d[0] * u[0] + d[1] * u[1]))))
+    return out
 
 
 def menger_curvature(path: np.ndarray) -> np.ndarray:

@@ -35,6 +35,12 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default=DEFAULT_METHOD, help=f"planning method (default {DEFAULT_METHOD}; see `hybridplan methods`)")
     p.add_argument("--seed", type=int, default=None, help="random seed (randomised methods)")
     p.add_argument("--time-limit", type=float, default=None, help="planning budget in seconds")
+    p.add_argument("--start-heading", metavar="RAD", default=None,
+                   help="the direction to leave the start in, radians CCW from +x, overriding the scenario's "
+                        "('free' for none)")
+    p.add_argument("--goal-heading", metavar="RAD", default=None,
+                   help="the direction to reach the goal in, radians CCW from +x, overriding the scenario's "
+                        "('free' for none)")
     p.add_argument("--options", default=None, help="method options as JSON, e.g. '{\"pso\": {\"n_particles\": 80}}'")
     p.add_argument("--out", default=None, help="write the result JSON here")
     p.add_argument("--plot", default=None, help="write a PNG of the plan here")
@@ -56,6 +62,33 @@ def _build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_FREE = ("free", "none", "null")
+
+
+def _heading_arg(text: str | None, flag: str):
+    """The value of ``--start-heading`` / ``--goal-heading``: a float (validated as a heading by the
+    scenario, so NaN and infinities are rejected naming the key), or ``None`` for ``free``."""
+    if text.strip().lower() in _FREE:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise HybridPlanError(flag, "a heading in radians (a finite number) or 'free'", text) from None
+
+
+def _heading_changes(args) -> dict:
+    """The headings given on the command line, checked before any work (NaN, infinities and
+    non-numbers are bad input naming the key) and normalised like the scenario's."""
+    from .scenario import _heading
+
+    changes = {}
+    for flag, attr in (("--start-heading", "start_heading"), ("--goal-heading", "goal_heading")):
+        text = getattr(args, attr, None)
+        if text is not None:
+            changes[attr] = _heading(_heading_arg(text, flag), attr)
+    return changes
+
+
 def _cmd_plan(args) -> int:
     from .io import as_scenario, save_result
     from .planner import plan
@@ -66,7 +99,10 @@ def _cmd_plan(args) -> int:
             options = json.loads(args.options)
         except json.JSONDecodeError as exc:
             raise HybridPlanError("--options", "a JSON object", args.options, detail=exc.msg) from None
+    headings = _heading_changes(args)
     scenario = as_scenario(args.scenario)
+    if headings:  # the command line overrides the scenario's headings
+        scenario = scenario.replace(**headings)
     result = plan(scenario, args.method, options=options, seed=args.seed, time_limit=args.time_limit)
     print(result.summary())
     if args.out:
@@ -91,8 +127,12 @@ def _cmd_scenarios(args) -> int:
         return 0
     for name in builtin_names():
         s = load_builtin(name)
-        print(f"{name:12s} {len(s.world.obstacles):3d} obstacles  bounds {list(s.world.bounds)}  "
-              f"start {list(s.start)}  goal {list(s.goal)}")
+        line = (f"{name:12s} {len(s.world.obstacles):3d} obstacles  bounds {list(s.world.bounds)}  "
+                f"start {list(s.start)}  goal {list(s.goal)}")
+        for key in ("start_heading", "goal_heading"):
+            if getattr(s, key) is not None:
+                line += f"  {key} {getattr(s, key):.6g}"
+        print(line)
     return 0
 
 

@@ -121,6 +121,25 @@ def _polygon_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance
     return total
 
 
+#: above this many circles the overlapping sample-circle pairs are found with KD-trees
+KD_CIRCLES = 64
+
+
+def _circle_penetration_kd(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
+    """:func:`_circle_penetration` for many circles: every sample-circle pair closer than the largest
+    grown radius comes out of one KD-tree range query (all pairs, so the sum is the same)."""
+    from scipy.spatial import cKDTree
+
+    n_batch, n_samples = xs.shape
+    c = world.circles
+    tree = world.circle_tree
+    pts = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
+    grown = c[:, 2] + clearance
+    pairs = tree.sparse_distance_matrix(cKDTree(pts), float(grown.max()), output_type="ndarray")
+    pen = np.maximum(0.0, 1.0 - pairs["v"] / grown[pairs["i"]])
+    return np.bincount(pairs["j"] // n_samples, weights=pen, minlength=n_batch)
+
+
 def _circle_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
     """Sum over samples and circles of ``max(0, 1 - d / (r + clearance))``, shape ``(batch,)``.
 
@@ -132,6 +151,8 @@ def _circle_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance:
     c = world.circles
     if not len(c):
         return np.zeros(n_batch)
+    if len(c) > KD_CIRCLES:
+        return _circle_penetration_kd(xs, ys, world, clearance)
     x0, y0, x1, y1 = world.bounds
     cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
     px = xs.reshape(-1) - cx

@@ -37,14 +37,116 @@ from .result import PlanResult, Status
 from .scenario import Scenario
 from .search.corridor_refine import corridor_refine
 from .search.homotopy import homotopy_signature
-from .search.routes import exact_route, taut_route
+from .search.routes import dubins_route, exact_route, heading_legs, taut_route
 
 __all__ = ["run_hybrid"]
 
 
+_UNREACHABLE = {
+    True: "the exact oracle proves the goal unreachable",
+    False: "the grid search proves the goal unreachable (start and goal are separated even in its "
+           "over-approximation of the free space)",
+}
+
+
+def _core_route(scenario: Scenario):
+    """The exact route (or the lattice route on grids): ``(polyline or None, oracle or None, status)``."""
+    from .oracle import cached_shortest_path, supports
+
+    if supports(scenario):
+        orc = cached_shortest_path(scenario)
+        return exact_route(scenario, orc), orc, orc.status
+    gs = grid_search(scenario)
+    return (np.asarray(gs.path) if gs.solved else None), None, gs.status
+
+
+def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
+                   deadline: float | None) -> PlanResult:
+    """IPOPT (curvature bound, headings) warm-started from a route."""
+    from .refine import refine
+
+    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
+    ropts = dataclasses.replace(options.refine, start_heading=hs, goal_heading=hg)
+    out = refine(scenario, route, ropts, deadline=deadline)
+    t1 = time.perf_counter()
+    res = finish(scenario, "hybrid", curve=out.curve,
+                 message=f"{name} route refined by IPOPT with the curvature bound and headings ({out.ipopt_status})",
+                 timings={"nlp_build": out.timings.get("nlp_build", 0.0), "solve": out.timings.get("solve", 0.0)},
+                 metrics={"route": name, "ipopt_iterations": out.ipopt_iterations, "ipopt_status": out.ipopt_status,
+                          "n_control_points": out.n_control_points, "qp_iterations": 0})
+    res.timings["certify"] = time.perf_counter() - t1
+    return res
+
+
+def _routes(scenario: Scenario, pso_res: PlanResult):
+    """Candidate routes, shortest class first: ``(routes, verdict, why_unreachable, oracle, hold, why_not)``.
+
+    With headings each route starts (ends) with a short leg along the heading
+    (:func:`~hybridplan.search.routes.heading_legs`) and the exact or lattice route runs between
+    the legs' ends; ``hold`` says which end tangents the refinement must keep.
+    """
+    from .oracle import cached_shortest_path, supports
+
+    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
+    inner, pre, post, hold = scenario, [], [], (False, False)
+    kmax = scenario.max_curvature
+    if (hs is not None or hg is not None) and kmax is not None:
+        # a turning radius and a heading: Dubins manoeuvres join the exact (or lattice) route, and
+        # IPOPT refines that with the curvature bound and the headings
+        base = scenario.replace(start_heading=None, goal_heading=None)
+        core, orc, verdict = _core_route(base)
+        if verdict == "unreachable":
+            return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), ""
+        route = dubins_route(scenario, core, 1.0 / kmax) if core is not None else None
+        if route is None:
+            return [], verdict, "", orc, (False, False), ("no free Dubins manoeuvre joins the headings to the route "
+                                                          "(not a proof: the route's class may be the wrong one)")
+        return [("dubins", route)], verdict, "", orc, (False, False), ""
+    if hs is not None or hg is not None:
+        step = 0.02 * scenario.world.size
+        a, b, why = heading_legs(scenario, step)
+        if why:
+            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required"
+        changes = {"start_heading": None, "goal_heading": None}
+        if a is not None:
+            changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
+        if b is not None:
+            changes["goal"], post = tuple(b), [np.asarray(scenario.goal, dtype=float)]
+        inner = scenario.replace(**changes)
+        hold = (a is not None, b is not None)
+
+    def legs(core):
+        return np.vstack(pre + [core] + post) if core is not None else None
+
+    routes: list[tuple[str, np.ndarray]] = []
+    if supports(scenario):
+        orc = cached_shortest_path(scenario)
+        verdict, why_unreachable = orc.status, "the exact oracle proves the goal unreachable"
+        core = exact_route(inner, orc if inner is scenario else cached_shortest_path(inner))
+        exact = legs(core)
+        if exact is not None:
+            routes.append(("exact", exact))
+    else:
+        orc = None
+        gs = grid_search(scenario)
+        verdict = gs.status
+        why_unreachable = ("the grid search proves the goal unreachable (start and goal are separated even in its "
+                           "over-approximation of the free space)")
+        exact = None
+        gi = gs if inner is scenario else grid_search(inner)
+        if gi.solved:
+            routes.append(("lattice", legs(np.asarray(gi.path))))
+    if pso_res.feasible and inner is scenario:
+        pso_route = taut_route(scenario, pso_res.path)
+        if exact is None or homotopy_signature(pso_route, scenario) != homotopy_signature(exact, scenario):
+            routes.append(("pso", pso_route))
+    why_not = "" if routes or verdict == "unreachable" else "no route along the headings was found"
+    return routes, verdict, why_unreachable, orc, hold, why_not
+
+
 def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
-                        deadline: float | None) -> tuple[PlanResult, Any]:
-    out = corridor_refine(scenario, route, options.corridor, deadline=deadline)
+                        deadline: float | None, hold: tuple[bool, bool] = (False, False)) -> tuple[PlanResult, Any]:
+    out = corridor_refine(scenario, route, options.corridor, deadline=deadline, hold_ends=hold)
     t1 = time.perf_counter()
     res = finish(scenario, "hybrid", curve=out.curve, message=f"{name} route refined in its corridor ({out.message})",
                  timings={"corridor": out.seconds},
@@ -59,7 +161,11 @@ def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOption
     """IPOPT with the curvature bound, warm-started from a corridor curve; the certified result or ``res``."""
     from .refine import refine
 
-    out = refine(scenario, res.curve, options.refine, deadline=deadline)
+    ropts = options.refine
+    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
+    if hs is not None or hg is not None:
+        ropts = dataclasses.replace(ropts, start_heading=hs, goal_heading=hg)
+    out = refine(scenario, res.curve, ropts, deadline=deadline)
     if out.curve is None or not out.certified:
         res.metrics["curvature_polish"] = f"not certified ({out.message})"
         return res
@@ -102,8 +208,6 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         winning refinement's.
     """
     options = coerce_options(HybridOptions, options)
-    from .oracle import cached_shortest_path, supports
-
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     s = search(scenario, options.pso, seed=seed,
@@ -113,38 +217,25 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     t1 = time.perf_counter()
     common = dict(seed=seed, options=options, stages={"pso": pso_res})
     base_metrics = {"pso_length": pso_res.length, "pso_feasible": pso_res.feasible}
-    routes: list[tuple[str, np.ndarray]] = []
-    if supports(scenario):
-        orc = cached_shortest_path(scenario)
-        verdict, why_unreachable = orc.status, "the exact oracle proves the goal unreachable"
-        exact = exact_route(scenario, orc)
-        if exact is not None:
-            routes.append(("exact", exact))
-    else:
-        orc = None
-        gs = grid_search(scenario)
-        verdict = gs.status
-        why_unreachable = ("the grid search proves the goal unreachable (start and goal are separated even in its "
-                           "over-approximation of the free space)")
-        exact = None
-        if gs.solved:
-            routes.append(("lattice", np.asarray(gs.path)))
+    routes, verdict, why_unreachable, orc, hold, why_not = _routes(scenario, pso_res)
     timings["graph"] = time.perf_counter() - t1
     if verdict == "unreachable":
         return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE, message=why_unreachable,
                       timings=timings, metrics={**base_metrics, "route": None},
                       history={"best_cost": s.history.get("best_cost", [])}, **common)
-
-    if pso_res.feasible:
-        pso_route = taut_route(scenario, pso_res.path)
-        if exact is None or homotopy_signature(pso_route, scenario) != homotopy_signature(exact, scenario):
-            routes.append(("pso", pso_route))
+    if why_not:
+        return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.FAILED, message=why_not,
+                      timings=timings, metrics={**base_metrics, "route": None},
+                      history={"best_cost": s.history.get("best_cost", [])}, **common)
 
     candidates: list[PlanResult] = []
     for name, route in routes:
         if deadline is not None and time.perf_counter() >= deadline:
             break
-        res, _ = _corridor_candidate(scenario, name, route, options, deadline)
+        if name == "dubins":
+            candidates.append(_nlp_candidate(scenario, name, route, options, deadline))
+            continue
+        res, _ = _corridor_candidate(scenario, name, route, options, deadline, hold)
         if not res.feasible and scenario.max_curvature is not None and res.certificate is not None \
                 and res.certificate.clearance_ok and res.certificate.bounds_ok:
             res = _polish_curvature(scenario, res, options, deadline)

@@ -39,8 +39,30 @@ def save_result(result, path: str | Path) -> None:
 
 
 def load_result(path: str | Path) -> dict:
-    """Read a result JSON file as a dict."""
-    return json.loads(Path(path).read_text())
+    """Read a result JSON file as a dict.
+
+    ``poses`` (``[[x, y, yaw], ...]``, optional in ``formats.md``) is read back when present, as a list
+    of ``[x, y, yaw]`` float triples; a ``poses`` that is not such a list raises
+    :class:`~hybridplan.errors.HybridPlanError` naming it.
+    """
+    data = json.loads(Path(path).read_text())
+    if isinstance(data, dict) and data.get("poses") is not None:
+        data["poses"] = _poses(data["poses"])
+    return data
+
+
+def _poses(raw: Any) -> list[list[float]]:
+    from .errors import HybridPlanError
+
+    if not isinstance(raw, list):
+        raise HybridPlanError("poses", "a list of [x, y, yaw]", raw)
+    out = []
+    for i, p in enumerate(raw):
+        if (not isinstance(p, (list, tuple)) or len(p) != 3
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in p)):
+            raise HybridPlanError(f"poses[{i}]", "[x, y, yaw] (three numbers)", p)
+        out.append([float(v) for v in p])
+    return out
 
 
 def as_scenario(obj: Any) -> Scenario:

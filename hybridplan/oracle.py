@@ -392,8 +392,8 @@ class _Problem:
         Each disk's circle is split at every angle where it may cross an obstacle boundary (other
         disks, offset polygon edges, the sides of the bounds, and for a polygon's vertex disk the two
         edge normals that bound the exposed part); the midpoint of every piece is tested, and runs of
-        blocked pieces are shrunk by the angular tolerance ``eps / R`` (kept whole at angle 0 and 2 pi,
-        where a run continues across the cut). Keys are ``disk * 16 + angle``.
+        blocked pieces are shrunk by the angular tolerance ``eps / R`` (kept whole at angle 0 and 2 pi
+        only where a run continues across the cut: the disk's first and last pieces are both blocked). Keys are ``disk * 16 + angle``.
         """
         pos = np.nonzero(~self.is_point)[0]
         idx_list, ang_list = [], []
@@ -484,8 +484,19 @@ class _Problem:
         run_s = blocked & ~prev_b
         run_e = blocked & ~next_b
         tol_ang = np.minimum(e / np.maximum(self.R[disk], 1e-300), 0.1)
-        s = np.where(pa[run_s] <= 0.0, -1.0, pa[run_s] + tol_ang[run_s])
-        en = np.where(pb[run_e] >= _TWO_PI, _TWO_PI + 1.0, pb[run_e] - tol_ang[run_e])
+        # a run is kept whole at angle 0 (2 pi) only where it really continues across the cut, i.e.
+        # the disk's last (first) piece is blocked too. A run that merely *starts* at 0 or *ends*
+        # at 2 pi is shrunk like any other: on an axis-aligned polygon the edge normal at angle 0
+        # bounds the exposed arc of a vertex disk, and the tangent point there (a segment along a
+        # vertical grown edge) must stay valid.
+        first_b = np.zeros(npos, dtype=bool)
+        last_b = np.zeros(npos, dtype=bool)
+        at0 = pa <= 0.0
+        at2pi = pb >= _TWO_PI
+        first_b[pd[at0]] = blocked[at0]
+        last_b[pd[at2pi]] = blocked[at2pi]
+        s = np.where((pa[run_s] <= 0.0) & last_b[pd[run_s]], -1.0, pa[run_s] + tol_ang[run_s])
+        en = np.where((pb[run_e] >= _TWO_PI) & first_b[pd[run_e]], _TWO_PI + 1.0, pb[run_e] - tol_ang[run_e])
         d_s = disk[run_s]
         keep = s < en
         self.run_start = np.sort(d_s[keep] * _KEY + s[keep])

@@ -15,7 +15,7 @@ from .registry import coerce_options, get_method
 from .result import PlanResult
 from .scenario import Scenario
 
-__all__ = ["plan", "optimal_length", "DEFAULT_METHOD"]
+__all__ = ["plan", "optimal_length", "lower_bound", "DEFAULT_METHOD"]
 
 #: the method ``plan`` and the CLI use when none is named
 DEFAULT_METHOD = "hybrid"
@@ -47,6 +47,31 @@ def _oracle_length(scenario: Scenario) -> float | None:
         return None
     res = cached_shortest_path(scenario)
     return float(res.length) if res.solved else None
+
+
+def _constrained(scenario: Scenario) -> bool:
+    return (scenario.max_curvature is not None or getattr(scenario, "start_heading", None) is not None
+            or getattr(scenario, "goal_heading", None) is not None)
+
+
+def lower_bound(scenario: Scenario, shortest: float | None = None) -> tuple[float | None, str | None]:
+    """A proved lower bound of every feasible path's length, and what it is.
+
+    The larger of the exact shortest path among the obstacles (curvature and headings ignored:
+    every feasible path is one of the paths it minimises over) and, when both headings and a
+    curvature bound are set, the obstacle-free Dubins distance between the two poses (every
+    feasible path is a curvature-bounded path between them).
+    """
+    from .geometry.dubins import dubins_length
+
+    shortest = optimal_length(scenario) if shortest is None else shortest
+    bound, kind = shortest, ("exact shortest path, curvature and headings ignored" if shortest else None)
+    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
+    if scenario.max_curvature is not None and hs is not None and hg is not None:
+        d = dubins_length((*scenario.start, hs), (*scenario.goal, hg), 1.0 / scenario.max_curvature)
+        if bound is None or d > bound:
+            bound, kind = d, "obstacle-free Dubins distance between the poses"
+    return bound, kind
 
 
 def optimal_length(scenario: Scenario) -> float | None:
@@ -85,7 +110,10 @@ def plan(
     callback : callable, optional
         Progress callback; its arguments depend on the method (PSO: ``callback(iteration, best_cost)``).
     optimality_gap : bool
-        Add ``optimal_length`` and ``gap_pct`` to the metrics where the exact oracle applies.
+        Add ``optimal_length`` and ``gap_pct`` to the metrics where the exact oracle applies. With
+        a curvature bound or headings the optimum is unknown: ``optimal_length`` and ``gap_pct``
+        are ``None`` and ``lower_bound_length``, ``lower_bound_kind`` and ``lower_bound_gap_pct``
+        give the gap to a proved lower bound (:func:`lower_bound`).
         Where it does not (occupancy grids) but the scenario has a ``reference_length`` (e.g. a
         MovingAI query), add ``reference_length``, ``reference_kind`` and ``reference_gap_pct``
         instead and leave ``optimal_length`` / ``gap_pct`` ``None``: a MovingAI length is that of
@@ -118,8 +146,19 @@ def plan(
         t1 = time.perf_counter()
         opt = optimal_length(scen)
         result.timings["oracle"] = time.perf_counter() - t1
-        result.metrics["optimal_length"] = opt
-        result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and math.isfinite(result.length) else None
+        finite = math.isfinite(result.length)
+        if _constrained(scen):
+            # the exact optimum of a curvature- or heading-constrained problem is unknown: report
+            # the gap to a proved lower bound instead, named as one
+            bound, kind = lower_bound(scen, opt)
+            result.metrics["optimal_length"] = None
+            result.metrics["gap_pct"] = None
+            result.metrics["lower_bound_length"] = bound
+            result.metrics["lower_bound_kind"] = kind
+            result.metrics["lower_bound_gap_pct"] = gap_pct(result.length, bound) if bound and finite else None
+        else:
+            result.metrics["optimal_length"] = opt
+            result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and finite else None
         ref = scen.reference_length
         if opt is None and ref is not None:
             from .oracle import supports

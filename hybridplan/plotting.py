@@ -25,7 +25,8 @@ def new_axes(figsize=(6.0, 6.0)):
 
 
 def plot_scenario(scenario: Scenario, ax=None, *, show_clearance: bool = True):
-    """Draw bounds, obstacles (to scale, equal aspect), the clearance margin, start and goal."""
+    """Draw bounds, obstacles (to scale, equal aspect), the clearance margin, start and goal, and
+    arrows along the start and goal headings where they are set."""
     import matplotlib.patches as mpatches
 
     if ax is None:
@@ -50,6 +51,7 @@ def plot_scenario(scenario: Scenario, ax=None, *, show_clearance: bool = True):
         _draw_clearance(ax, scenario)
     ax.plot(*scenario.start, "o", color="tab:green", ms=8, label="start", zorder=5)
     ax.plot(*scenario.goal, "*", color="tab:red", ms=13, label="goal", zorder=5)
+    _draw_headings(ax, scenario)
     pad = 0.02 * max(x1 - x0, y1 - y0)
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - pad, y1 + pad)
@@ -58,6 +60,19 @@ def plot_scenario(scenario: Scenario, ax=None, *, show_clearance: bool = True):
     ax.set_ylabel("y [m]")
     ax.set_title(scenario.name)
     return ax
+
+
+def _draw_headings(ax, scenario: Scenario) -> None:
+    """Arrows along the start and goal headings (where set), 4 % of the world's size long."""
+    x0, y0, x1, y1 = scenario.world.bounds
+    length = 0.04 * max(x1 - x0, y1 - y0)
+    for point, heading, color, name in ((scenario.start, scenario.start_heading, "tab:green", "start heading"),
+                                        (scenario.goal, scenario.goal_heading, "tab:red", "goal heading")):
+        if heading is None:
+            continue
+        ax.quiver([point[0]], [point[1]], [length * np.cos(heading)], [length * np.sin(heading)],
+                  angles="xy", scale_units="xy", scale=1.0, color=color, width=0.004, headwidth=4, headlength=5,
+                  headaxislength=4.5, zorder=6, label=name)
 
 
 def _draw_clearance(ax, scenario: Scenario) -> None:

@@ -33,6 +33,15 @@ def _number(value: Any, key: str, *, positive: bool = False, nonnegative: bool =
     return x
 
 
+def _heading(value: Any, key: str) -> float | None:
+    """A heading (radians, counter-clockwise from +x): ``None`` (free) or a finite number,
+    normalised to ``(-pi, pi]``."""
+    if value is None:
+        return None
+    h = math.remainder(_number(value, key), 2.0 * math.pi)
+    return math.pi if h <= -math.pi else float(h)
+
+
 def _point(value: Any, key: str) -> tuple[float, float]:
     if not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
         raise ScenarioError(key, "a point [x, y]", value)
@@ -137,6 +146,10 @@ class Scenario:
         ``reference_length`` / ``reference_kind``; not compared by ``==``.
     reference_kind : str or None, default None
         What ``reference_length`` is (e.g. ``"movingai 8-connected grid length"``).
+    start_heading, goal_heading : float or None, default None
+        The direction (radians, counter-clockwise from +x) the path must leave the start / reach the
+        goal in: its unit tangent there is ``(cos h, sin h)``. ``None`` means free. Stored
+        normalised to ``(-pi, pi]`` (so ``3 * pi`` becomes ``pi``); compared by ``==``.
     """
 
     name: str
@@ -148,10 +161,14 @@ class Scenario:
     source: Path | None = field(default=None, compare=False, repr=False)
     reference_length: float | None = field(default=None, compare=False)
     reference_kind: str | None = field(default=None, compare=False)
+    start_heading: float | None = field(default=None, compare=True)
+    goal_heading: float | None = field(default=None, compare=True)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ScenarioError("name", "a non-empty string", self.name)
+        object.__setattr__(self, "start_heading", _heading(self.start_heading, "start_heading"))
+        object.__setattr__(self, "goal_heading", _heading(self.goal_heading, "goal_heading"))
         if not isinstance(self.world, World):
             raise ScenarioError("world", "a World", self.world)
         object.__setattr__(self, "start", _point(self.start, "start"))
@@ -197,6 +214,9 @@ class Scenario:
         for key in ("name", "bounds", "start", "goal", "obstacles"):
             if key not in data:
                 raise ScenarioError(key, "a value (required key)", None, detail="missing key")
+        # headings are checked before any work (maps are not loaded for a scenario that is invalid)
+        start_heading = _heading(data.get("start_heading"), "start_heading")
+        goal_heading = _heading(data.get("goal_heading"), "goal_heading")
         base = Path(base_dir) if base_dir is not None else None
         obstacles_raw = data["obstacles"]
         if not isinstance(obstacles_raw, (list, tuple)):
@@ -216,11 +236,14 @@ class Scenario:
             source=(base / "scenario.json") if base is not None else None,
             reference_length=data.get("reference_length"),
             reference_kind=data.get("reference_kind"),
+            start_heading=start_heading,
+            goal_heading=goal_heading,
         )
 
     def to_dict(self) -> dict:
         """The scenario as the JSON object of ``formats.md`` (with the extra keys
-        ``reference_length`` / ``reference_kind`` when set)."""
+        ``reference_length`` / ``reference_kind`` when set). ``start_heading`` / ``goal_heading``
+        are written like ``max_curvature``: ``null`` when free."""
         out = {
             "name": self.name,
             "bounds": [float(v) for v in self.world.bounds],
@@ -229,6 +252,8 @@ class Scenario:
             "obstacles": self.world.to_dicts(),
             "clearance": float(self.clearance),
             "max_curvature": None if self.max_curvature is None else float(self.max_curvature),
+            "start_heading": None if self.start_heading is None else float(self.start_heading),
+            "goal_heading": None if self.goal_heading is None else float(self.goal_heading),
         }
         if self.reference_length is not None:
             out["reference_length"] = float(self.reference_length)

@@ -282,6 +282,13 @@ class World:
         return tuple(o for o in self.obstacles if isinstance(o, Polygon))
 
     @cached_property
+    def circle_tree(self):
+        """A ``scipy.spatial.cKDTree`` over the circle centres (``None`` without circles)."""
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.circles[:, :2]) if len(self.circles) else None
+
+    @cached_property
     def polygon_boxes(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """``(lower, upper)`` corners of each polygon's bounding box, in the order of :attr:`polygons`."""
         return tuple((np.min(p._v, axis=0), np.max(p._v, axis=0)) for p in self.polygons)

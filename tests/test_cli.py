@@ -101,6 +101,12 @@ BAD = [
     (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--time-limit", "-1"], "time_limit"),
     (["plan", "yarpiz", "--method", "pso", "--seed", "zero"], "--seed"),
     (["scenarios", "--show", "no-such-scenario"], "no-such-scenario"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--start-heading", "nan"], "start_heading"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--start-heading", "east"], "--start-heading"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--goal-heading=-inf"], "goal_heading"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--goal-heading", "1e999"], "goal_heading"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--goal-heading", "true"], "--goal-heading"),
+    (["plan", "yarpiz", "--method", "pso", "--seed", "0", "--goal-heading"], "--goal-heading"),
     (["frobnicate"], "frobnicate"),
 ]
 
@@ -152,3 +158,82 @@ def test_debug_shows_the_exception(capsys):
 
     with pytest.raises(ScenarioError):
         main(["plan", "no-such-scenario", "--method", "pso", "--seed", "0", "--debug"])
+
+
+# --------------------------------------------------------------------------------------------
+# headings: --start-heading / --goal-heading, and `scenarios` shows them
+
+
+def _capture_plan(monkeypatch):
+    """Replace plan() by a recorder of the scenario it is given (the CLI imports it when run)."""
+    import hybridplan.planner as planner
+
+    seen = []
+    real = planner.plan
+
+    def fake(scenario, method, **kw):
+        seen.append(scenario)
+        return real(scenario, "graph", optimality_gap=False)
+
+    monkeypatch.setattr(planner, "plan", fake)
+    return seen
+
+
+def test_plan_heading_flags_override_the_scenario(tmp_path, capsys, monkeypatch):
+    import math
+
+    seen = _capture_plan(monkeypatch)
+    d = load_builtin("yarpiz").to_dict()
+    d["start_heading"], d["goal_heading"] = 0.5, 1.0
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps(d))
+    out = tmp_path / "r.json"
+    code = run(["plan", str(f), "--start-heading", "-1.25", "--goal-heading", str(3 * math.pi), "--out", str(out)])
+    assert code in (0, 1) and capsys.readouterr().err == ""
+    assert seen[-1].start_heading == -1.25 and seen[-1].goal_heading == math.pi  # normalised like the file's
+    # the file's headings when no flag is given, 'free' clears one
+    assert run(["plan", str(f), "--goal-heading", "free"]) in (0, 1)
+    assert seen[-1].start_heading == 0.5 and seen[-1].goal_heading is None
+    # the result carries poses, one per path point
+    res = json.loads(out.read_text())
+    assert len(res["poses"]) == len(res["path"]) and all(len(p) == 3 for p in res["poses"])
+    assert [p[:2] for p in res["poses"]] == res["path"]
+
+
+def test_plan_heading_flag_is_checked_before_loading(capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    # both the scenario and the heading are bad: the heading, a flag, is reported before any loading
+    assert run(["plan", "no-such-scenario", "--method", "pso", "--start-heading", "nan"]) == 2
+    assert "start_heading" in capsys.readouterr().err
+
+
+def _heading_builtin(monkeypatch):
+    import hybridplan.builtins as builtins
+
+    d = load_builtin("yarpiz").to_dict()
+    d["name"], d["start_heading"], d["goal_heading"] = "headed", 0.75, -2.0
+    text = json.dumps(d, indent=2) + "\n"
+    monkeypatch.setattr(builtins, "builtin_names", lambda: ("headed",))
+    monkeypatch.setattr(builtins, "builtin_json", lambda name: text)
+    monkeypatch.setattr(builtins, "load_builtin", lambda name: Scenario.from_dict(json.loads(text)))
+
+
+def test_scenarios_show_and_list_print_headings(capsys, monkeypatch):
+    _heading_builtin(monkeypatch)
+    assert run(["scenarios", "--show", "headed"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["start_heading"] == 0.75 and shown["goal_heading"] == -2.0
+    s = Scenario.from_dict(shown)
+    assert (s.start_heading, s.goal_heading) == (0.75, -2.0)
+    assert run(["scenarios"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "start_heading 0.75" in line and "goal_heading -2" in line
+
+
+def test_scenarios_list_omits_free_headings(capsys):
+    assert run(["scenarios"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    for name, line in zip(builtin_names(), lines):
+        s = load_builtin(name)
+        assert ("start_heading" in line) == (s.start_heading is not None)
+        assert ("goal_heading" in line) == (s.goal_heading is not None)

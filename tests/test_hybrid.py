@@ -141,7 +141,7 @@ def test_homotopy_signature_sides_of_disk():
     assert H.homotopy_signature(above, scen) == H.homotopy_signature(above2, scen)
 
 
-def _broken_corridor(scenario, route, options=None, *, deadline=None, degree=3):
+def _broken_corridor(scenario, route, options=None, *, deadline=None, degree=3, hold_ends=(False, False)):
     """A corridor refinement that 'fails': the straight line start -> goal, through the obstacles."""
     from hybridplan.search.corridor_refine import CorridorOutcome
 
@@ -181,10 +181,10 @@ def test_pso_path_kept_when_every_refined_route_is_longer(monkeypatch):
 
     real = HM.corridor_refine
 
-    def detour(scenario, route, options=None, *, deadline=None, degree=3):
+    def detour(scenario, route, options=None, *, deadline=None, degree=3, hold_ends=(False, False)):
         # refine a certified detour far above the obstacles instead of the route
         up = np.array([scenario.start, [scenario.start[0], 19.5], [scenario.goal[0], 19.5], scenario.goal])
-        return real(scenario, up, options, deadline=deadline, degree=degree)
+        return real(scenario, up, options, deadline=deadline, degree=degree, hold_ends=hold_ends)
 
     monkeypatch.setattr(HM, "corridor_refine", detour)
     res = plan("seed-env1", "hybrid", seed=1)

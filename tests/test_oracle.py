@@ -408,3 +408,75 @@ def test_dense_random_world_path_is_feasible():
     for pc in res.pieces:
         if pc[0] == "line":
             assert float(sc.world.segment_clearance(np.asarray(pc[1]), np.asarray(pc[2]))) >= 0.2 - 1e-9
+
+
+# ------------------------------------------------------------------------------------------------
+# paths along a vertical grown edge (regression: test_families.py::test_oracle_regressions)
+# ------------------------------------------------------------------------------------------------
+# The exposed arc of the lower-right vertex disk of a rectangle is [3 pi / 2, 2 pi]; its blocked
+# run [0, 3 pi / 2] starts at the cut at angle 0. The oracle used to keep every run starting at 0
+# whole (as if it continued across the cut from 2 pi), so the tangent point at angle exactly 0 -- the
+# end of a segment along the grown right edge -- was blocked: no path could run along the right
+# side of a rectangle (or along collinear right sides of several): many mazes were reported
+# unreachable, others solved with a detour (a wrong "exact" length).
+def _rect(x0, y0, x1, y1):
+    return Polygon(((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+
+
+def _round_corner(p, v, c):
+    """Tangent from ``p`` (left of ``v``) to the disk ``(v, c)`` and the arc on to its +x normal."""
+    dx, dy = abs(p[0] - v[0]), abs(p[1] - v[1])
+    d = math.hypot(dx, dy)
+    return math.sqrt(d * d - c * c) + c * (math.pi - math.atan2(dy, dx) - math.acos(c / d))
+
+
+def _right_side_case(name):
+    """(obstacles, start, goal, bounds, clearance, exact length); the path hugs x = 1 + c."""
+    c, bounds = 0.1, (0.0, 0.0, 3.0, 4.0)
+    if name == "single":  # one rectangle, flush through the left side of the bounds
+        obs, s, g, v1, v2 = [_rect(-1, 1, 1, 3)], (0.5, 0.5), (0.5, 3.5), (1, 1), (1, 3)
+    elif name == "free-standing":  # the left way round exists, but it is longer (was taken instead)
+        obs, s, g, v1, v2 = [_rect(0.5, 1, 1, 3)], (0.9, 0.5), (0.9, 3.5), (1, 1), (1, 3)
+    elif name == "stacked":  # a shared edge: the vertices (1, 2) lie on the other's side
+        obs, s, g, v1, v2 = [_rect(-1, 1, 1, 2), _rect(-1, 2, 1, 3)], (0.5, 0.5), (0.5, 3.5), (1, 1), (1, 3)
+    elif name == "staircase":  # the upper one narrower: its corner (0, 2) lies on the lower's top edge
+        obs, s, g, v1, v2 = [_rect(-1, 1, 1, 2), _rect(0, 2, 1, 3)], (0.5, 0.5), (0.5, 3.5), (1, 1), (1, 3)
+    elif name == "gap":  # two walls with collinear right edges and a gap between them
+        obs = [_rect(-1, 0.5, 1, 1.5), _rect(-1, 2.5, 1, 3.5)]
+        s, g, v1, v2 = (0.5, 0.2), (0.5, 3.8), (1, 0.5), (1, 3.5)
+    else:  # "maze": a gap plus a short wall flush with the gap's lower wall, as in the maze family
+        obs = [_rect(-1, 0.5, 1, 1.5), _rect(0.9, 1.5, 1, 2.0), _rect(-1, 2.5, 1, 3.5), _rect(0.5, 3.5, 1, 3.6)]
+        s, g, v1, v2 = (0.5, 0.2), (0.5, 3.9), (1, 0.5), (1, 3.6)
+    length = _round_corner(s, v1, c) + (v2[1] - v1[1]) + _round_corner(g, v2, c)
+    return obs, s, g, bounds, c, length
+
+
+def _similar(pt, k, scale):
+    """Rotation by k quarter turns about the origin, then scaling: exact for k alone."""
+    x, y = pt
+    for _ in range(k):
+        x, y = -y, x
+    return (x * scale, y * scale)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e3])
+@pytest.mark.parametrize("k", range(4))
+@pytest.mark.parametrize("name", ["single", "free-standing", "stacked", "staircase", "gap", "maze"])
+def test_path_along_collinear_grown_edges(name, k, scale):
+    obs, s, g, bounds, c, length = _right_side_case(name)
+    corners = [_similar(p, k, scale) for p in ((bounds[0], bounds[1]), (bounds[2], bounds[3]))]
+    xs, ys = sorted(p[0] for p in corners), sorted(p[1] for p in corners)
+    obs = [Polygon(tuple(_similar(v, k, scale) for v in o.vertices)) for o in obs]
+    sc = scen(obs, _similar(s, k, scale), _similar(g, k, scale), bounds=(xs[0], ys[0], xs[1], ys[1]),
+              clearance=c * scale)
+    res = shortest_path(sc)
+    assert res.status == "solved", res.message
+    size = sc.world.size
+    assert abs(res.length - length * scale) <= 1e-9 * size, (res.length, length * scale)
+    p = res.path
+    assert float(sc.world.segment_clearance(p[:-1], p[1:]).min()) >= sc.clearance - 1e-9 * size
+    assert np.all(sc.world.bounds_margin(p) >= -1e-9 * size)
+    assert polyline_length(p) == pytest.approx(res.length, rel=2e-4)
+    if scale == 1.0:
+        check_path(sc, res)
+        assert_bracketed(sc, res)  # the independent polygonised visibility graph agrees

@@ -320,3 +320,105 @@ def test_as_scenario_unknown_name():
         as_scenario("no-such-scenario")
     assert "no-such-scenario" in str(info.value)
     assert "yarpiz" in str(info.value)  # the built-ins are listed
+
+
+# --------------------------------------------------------------------------------------------
+# start_heading / goal_heading (formats.md: finite radians, CCW from +x; null or absent = free)
+
+HEADING_KEYS = ("start_heading", "goal_heading")
+BAD_HEADINGS = [
+    ("nan", NAN), ("inf", INF), ("-inf", -INF), ("true", True), ("false", False), ("string", "1.0"),
+    ("empty string", ""), ("list", [1.0]), ("object", {"rad": 1.0}), ("numpy nan", np.float64("nan")),
+    ("numpy bool", np.bool_(True)),
+]
+
+
+@pytest.mark.parametrize("key", HEADING_KEYS)
+@pytest.mark.parametrize("label,value", BAD_HEADINGS, ids=[b[0] for b in BAD_HEADINGS])
+def test_bad_heading_names_the_key(key, label, value):
+    d = base()
+    d[key] = value
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(d)
+    assert info.value.field == key and key in str(info.value)
+    # the constructor and replace() validate the same way
+    s = Scenario.from_dict(base())
+    with pytest.raises(ScenarioError) as info:
+        s.replace(**{key: value})
+    assert info.value.field == key
+    with pytest.raises(ScenarioError) as info:
+        Scenario("x", s.world, s.start, s.goal, **{key: value})
+    assert info.value.field == key
+    # and through plan(), before any work
+    with pytest.raises(ScenarioError, match=key):
+        hp.plan(d, method="pso", seed=0, optimality_gap=False)
+
+
+@pytest.mark.parametrize("key", HEADING_KEYS)
+def test_bad_heading_rejected_before_loading_maps(key, tmp_path):
+    # the map does not exist: a bad heading is reported first (nothing is loaded for it)
+    d = base()
+    d["obstacles"] = [{"type": "occupancy_grid", "map": "missing.yaml"}]
+    d[key] = "north"
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(d, base_dir=tmp_path)
+    assert info.value.field == key
+
+
+GOOD_HEADINGS = [0.0, 1.0, -1.0, 0.5 * math.pi, -0.5 * math.pi, math.pi, -math.pi, 3 * math.pi, -3 * math.pi,
+                 2 * math.pi, 7.5, -100.25, 1e3, 3, np.float64(0.3), np.float32(-2.5), np.int64(-4)]
+
+
+@pytest.mark.parametrize("value", GOOD_HEADINGS, ids=[repr(v) for v in GOOD_HEADINGS])
+@pytest.mark.parametrize("key", HEADING_KEYS)
+def test_valid_heading_normalised_and_round_trips(key, value, tmp_path):
+    d = base()
+    d[key] = value
+    s = Scenario.from_dict(d)
+    h = getattr(s, key)
+    assert type(h) is float
+    assert -math.pi < h <= math.pi
+    # the same direction
+    assert abs(math.cos(h) - math.cos(float(value))) <= 1e-12 and abs(math.sin(h) - math.sin(float(value))) <= 1e-12
+    other = "goal_heading" if key == "start_heading" else "start_heading"
+    assert getattr(s, other) is None
+    # round trips: dict, JSON text, file
+    out = s.to_dict()
+    assert out[key] == h and out[other] is None
+    again = Scenario.from_dict(json.loads(json.dumps(out, allow_nan=False)))
+    assert abs(getattr(again, key) - h) <= 1e-15 and again == s
+    f = tmp_path / "s.json"
+    save_scenario(s, f)
+    loaded = load_scenario(f)
+    assert abs(getattr(loaded, key) - h) <= 1e-15 and loaded == s
+
+
+def test_heading_normalisation_to_half_open_interval():
+    world = World((0.0, 0.0, 10.0, 10.0), ())
+    s = Scenario("x", world, (1.0, 1.0), (9.0, 9.0), start_heading=3 * math.pi, goal_heading=-math.pi)
+    assert s.start_heading == math.pi and s.goal_heading == math.pi  # (-pi, pi]: -pi is pi
+    assert Scenario("x", world, (1.0, 1.0), (9.0, 9.0), start_heading=2 * math.pi).start_heading == 0.0
+    assert Scenario("x", world, (1.0, 1.0), (9.0, 9.0), start_heading=-0.5 * math.pi).start_heading == -0.5 * math.pi
+    # normalising twice changes nothing
+    assert s.replace(start_heading=s.start_heading) == s
+
+
+def test_headings_free_by_default_null_or_absent():
+    d = base()
+    s = Scenario.from_dict(d)
+    assert s.start_heading is None and s.goal_heading is None
+    out = s.to_dict()
+    assert out["start_heading"] is None and out["goal_heading"] is None  # written like max_curvature
+    d["start_heading"], d["goal_heading"] = None, None
+    assert Scenario.from_dict(d) == s
+
+
+def test_headings_compared_and_replace():
+    s = Scenario.from_dict(base())
+    t = s.replace(start_heading=0.25, goal_heading=-1.0)
+    assert (t.start_heading, t.goal_heading) == (0.25, -1.0)
+    assert t != s and t == s.replace(start_heading=0.25 + 2 * math.pi, goal_heading=-1.0)
+    assert t.replace(start_heading=None, goal_heading=None) == s
+    # positional construction of the existing fields still works
+    u = Scenario("t", s.world, s.start, s.goal, 0.1, None)
+    assert u.start_heading is None and u == s

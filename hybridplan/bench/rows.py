@@ -32,6 +32,12 @@ column                        type      meaning
 ``curvature_integral``        float     ``integral kappa^2 ds`` along the curve, 1/m (empty for polylines)
 ``max_turning_angle``         float     rad
 ``total_turning_angle``       float     rad
+``start_heading``             float     the scenario's start heading, rad (empty: free)
+``goal_heading``              float     the scenario's goal heading, rad (empty: free)
+``end_tangent_error``         float     the largest angle between the path's unit tangent at an end and
+                                        that end's heading, rad (from ``PlanResult.curve`` where there
+                                        is one, else the polyline's first / last segment; empty when
+                                        neither heading is set or there is no path)
 ``iterations``                int       solver iterations: ``metrics["ipopt_iterations"]`` where
                                         present, else ``metrics["iterations"]`` (PSO iterations,
                                         OMPL planner iterations)
@@ -58,7 +64,7 @@ import socket
 from dataclasses import dataclass
 from typing import Any
 
-from ..result import json_safe
+from ..result import end_tangents, heading_error, json_safe
 
 __all__ = ["RunSpec", "BASE_COLUMNS", "METRIC_COLUMNS", "execute", "row_key", "canonical_options"]
 
@@ -70,6 +76,7 @@ BASE_COLUMNS: tuple[str, ...] = (
 #: columns after the stage times
 METRIC_COLUMNS: tuple[str, ...] = (
     "min_clearance", "max_curvature", "curvature_integral", "max_turning_angle", "total_turning_angle",
+    "start_heading", "goal_heading", "end_tangent_error",
     "iterations", "time_to_first_solution", "message", "error", "worker",
 )
 
@@ -158,8 +165,21 @@ def _base(spec: RunSpec) -> dict:
     }
 
 
-def row_from_result(spec: RunSpec, result) -> dict:
-    """The row of a :class:`~hybridplan.PlanResult` (see the module docstring)."""
+def heading_columns(scenario, result=None) -> dict:
+    """``start_heading``, ``goal_heading`` and ``end_tangent_error`` of a run (``None``: empty)."""
+    sh = getattr(scenario, "start_heading", None) if scenario is not None else None
+    gh = getattr(scenario, "goal_heading", None) if scenario is not None else None
+    err = None
+    if result is not None and (sh is not None or gh is not None) and len(result.path) >= 2:
+        t0, t1 = end_tangents(result.path, result.curve)
+        errs = [e for e in (heading_error(t0, sh), heading_error(t1, gh)) if e is not None]
+        err = max(errs) if errs else None
+    return {"start_heading": _num(sh), "goal_heading": _num(gh), "end_tangent_error": _num(err)}
+
+
+def row_from_result(spec: RunSpec, result, scenario=None) -> dict:
+    """The row of a :class:`~hybridplan.PlanResult` (see the module docstring); ``scenario`` (the
+    :class:`~hybridplan.Scenario` planned) gives the heading columns, empty without it."""
     m = result.metrics
     row = _base(spec)
     row.update(
@@ -182,6 +202,7 @@ def row_from_result(spec: RunSpec, result) -> dict:
         curvature_integral=_num(m.get("curvature_integral")),
         max_turning_angle=_num(m.get("max_turning_angle")),
         total_turning_angle=_num(m.get("total_turning_angle")),
+        **heading_columns(scenario, result),
         iterations=_int(iters),
         time_to_first_solution=_num(m.get("time_to_first_solution")),
         message=str(result.message or ""),
@@ -216,14 +237,18 @@ def execute(spec: RunSpec) -> dict:
 
     This is the function shipped to worker processes (local pool or Dask workers).
     """
+    from ..io import as_scenario
     from ..planner import plan
 
+    scenario = None
     try:
         options = json.loads(spec.options) or None
-        result = plan(spec.scenario_ref, spec.method, options=options, seed=spec.seed,
+        scenario = as_scenario(spec.scenario_ref)  # loaded once: plan() and the heading columns share it
+        result = plan(scenario, spec.method, options=options, seed=spec.seed,
                       time_limit=spec.time_limit, optimality_gap=spec.optimality_gap)
-        row = row_from_result(spec, result)
+        row = row_from_result(spec, result, scenario)
     except Exception as exc:  # a failing run becomes a row, never the end of the suite
         row = error_row(spec, describe_exception(exc))
+        row.update(heading_columns(scenario))
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     return row

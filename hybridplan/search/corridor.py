@@ -33,7 +33,8 @@ __all__ = ["route_control_points", "span_sets", "span_constraints", "PAD"]
 PAD = 1e3
 
 
-def route_control_points(route: np.ndarray, spacing: float, degree: int = 3) -> np.ndarray:
+def route_control_points(route: np.ndarray, spacing: float, degree: int = 3,
+                         whole_ends: tuple[bool, bool] = (False, False)) -> np.ndarray:
     """Control points whose clamped B-spline of ``degree`` traces the polyline ``route``.
 
     Parameters
@@ -43,6 +44,10 @@ def route_control_points(route: np.ndarray, spacing: float, degree: int = 3) -> 
     spacing : float
         Largest distance between consecutive distinct control points along a segment.
     degree : int
+    whole_ends : (bool, bool)
+        Leave the first (last) segment undivided, so that the second (last but one) control point
+        is the route's second (last but one) vertex: a first leg along the start heading then
+        fixes the spline's end tangent.
 
     Returns
     -------
@@ -57,7 +62,8 @@ def route_control_points(route: np.ndarray, spacing: float, degree: int = 3) -> 
     pts = [r[0]]
     for k in range(len(r) - 1):
         a, b = r[k], r[k + 1]
-        n_sub = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        whole = (k == 0 and whole_ends[0]) or (k == len(r) - 2 and whole_ends[1])
+        n_sub = 1 if whole else max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
         t = np.arange(1, n_sub + 1) / n_sub
         sub = a + t[:, None] * (b - a)
         pts.extend(sub[:-1])

@@ -79,8 +79,9 @@ def qp_solver(n: int, n_spans: int, k: int, degree: int, weight: float, solver: 
 
 
 @lru_cache(maxsize=64)
-def _structure(n: int, n_spans: int, k: int, degree: int, weight: float):
-    """Sparse pattern of the constraint matrix over all ``2 n`` coordinates, and the interior Hessian."""
+def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: tuple):
+    """Sparse pattern of the constraint matrix over all ``2 n`` coordinates, the energy matrix, the
+    Hessian of the free points and the free coordinate columns."""
     import scipy.sparse as sp
 
     p1 = degree + 1
@@ -89,42 +90,45 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float):
     rows = ((s_ * k + j_) * p1 + r_).ravel()
     cols = (2 * (s_ + i_) + d_).ravel()
     m = _energy_matrix(n, weight)
-    h_int = sp.csc_matrix(np.kron(2.0 * (m[1:-1, 1:-1] + PROX * np.eye(n - 2)), np.eye(2)))
-    return rows, cols, m, h_int
+    free = np.setdiff1d(np.arange(n), fixed)
+    h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
+    free_cols = np.stack([2 * free, 2 * free + 1], axis=1).ravel()
+    fixed_cols = np.stack([2 * np.asarray(fixed), 2 * np.asarray(fixed) + 1], axis=1).ravel()
+    return rows, cols, m, free, h_free, free_cols, fixed_cols
 
 
-def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight):
+def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
     import piqp
     import scipy.sparse as sp
 
     n = len(ctrl)
     n_spans, k = normals.shape[:2]
     p1 = bezier.shape[1]
-    rows, cols, m, h_int = _structure(n, n_spans, k, p1 - 1, float(weight))
+    rows, cols, m, free, h_free, free_cols, fixed_cols = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
     a = sp.csc_matrix((vals, (rows, cols)), shape=(n_spans * k * p1, 2 * n))
-    ends = ctrl[[0, -1]]
-    rhs = lba - a[:, [0, 1]] @ ends[0] - a[:, [2 * n - 2, 2 * n - 1]] @ ends[1]
-    a_int = a[:, 2:-2]
-    g = (2.0 * (m[1:-1][:, [0, -1]] @ ends) - 2.0 * PROX * ctrl[1:-1]).reshape(-1)
+    held = ctrl[list(fixed)]
+    rhs = lba - a[:, fixed_cols] @ held.reshape(-1)
+    a_free = a[:, free_cols]
+    g = (2.0 * (m[np.ix_(free, list(fixed))] @ held) - 2.0 * PROX * ctrl[free]).reshape(-1)
     solver = piqp.SparseSolver()
     solver.settings.verbose = False
     solver.settings.eps_abs = 1e-10
     solver.settings.eps_rel = 1e-10
-    solver.setup(h_int, g, None, None, a_int, rhs, np.full(len(rhs), np.inf),
-                 lo[1:-1].reshape(-1), hi[1:-1].reshape(-1))
+    solver.setup(h_free, g, None, None, a_free, rhs, np.full(len(rhs), np.inf),
+                 lo[free].reshape(-1), hi[free].reshape(-1))
     status = solver.solve()
     name = str(status).split(".")[-1]
     if name != "PIQP_SOLVED":
         return ctrl.copy(), False, name
     out = ctrl.copy()
-    out[1:-1] = np.asarray(solver.result.x).reshape(-1, 2)
+    out[free] = np.asarray(solver.result.x).reshape(-1, 2)
     return out, True, name
 
 
 def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
                       lo: np.ndarray, hi: np.ndarray, *, tighten: float = 0.0, weight: float = 0.0,
-                      solver: str = "piqp") -> tuple[np.ndarray, bool, str]:
+                      solver: str = "piqp", hold: tuple = ()) -> tuple[np.ndarray, bool, str]:
     """One QP solve.
 
     Parameters
@@ -141,6 +145,9 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
         exactly on a plane) and of padding rows.
     lo, hi : ndarray (n, 2)
         Box of each point (bounds and trust region); the ends are fixed regardless.
+    hold : tuple of int
+        Further control points held where they are (e.g. the second and last but one, which fix
+        the end tangents to the headings).
 
     Returns
     -------
@@ -153,8 +160,9 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     n_spans, k = normals.shape[:2]
     p1 = bezier.shape[1]
     lba = _row_bounds(offsets, p1, tighten).reshape(-1)
+    fixed = tuple(sorted({0, n - 1, *(int(i) % n for i in hold)}))
     if solver == "piqp":
-        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight)
+        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed)
     import casadi as ca
 
     with _LOCK:
@@ -162,7 +170,7 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     # value of entry (s, j, r, i, d) = normals[s, j, d] * bezier[s, r, i]
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()[order]
     lo, hi = lo.copy(), hi.copy()
-    lo[[0, -1]] = hi[[0, -1]] = ctrl[[0, -1]]
+    lo[list(fixed)] = hi[list(fixed)] = ctrl[list(fixed)]
     sol = conic(h=h_dm, g=-2.0 * PROX * ctrl.reshape(-1), a=ca.DM(a_sp, vals),
                 lba=lba, uba=np.inf,
                 lbx=lo.reshape(-1), ubx=hi.reshape(-1), x0=ctrl.reshape(-1))
@@ -172,7 +180,7 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     if not ok:
         return ctrl.copy(), False, status
     out = np.asarray(sol["x"]).reshape(-1, 2).copy()
-    out[[0, -1]] = ctrl[[0, -1]]
+    out[list(fixed)] = ctrl[list(fixed)]
     return out, True, status
 
 

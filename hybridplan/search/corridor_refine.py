@@ -126,7 +126,8 @@ def _polygon_length(p: np.ndarray) -> float:
 
 
 def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOptions | None = None, *,
-                    deadline: float | None = None, degree: int = 3) -> CorridorOutcome:
+                    deadline: float | None = None, degree: int = 3, hold_ends: tuple[bool, bool] = (False, False)
+                    ) -> CorridorOutcome:
     """Refine a free route into a B-spline whose every iterate keeps the clearance.
 
     Parameters
@@ -141,6 +142,10 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     deadline : float, optional
         ``time.perf_counter()`` value after which no further iteration starts.
     degree : int, default 3
+    hold_ends : (bool, bool)
+        Hold the second (and the last but one) control point at the route's second (last but one)
+        vertex: a route whose first leg runs along the start heading (last leg along the goal
+        heading) then fixes the curve's end tangent to that heading exactly.
     """
     t0 = time.perf_counter()
     options = options or CorridorOptions()
@@ -153,7 +158,8 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         return CorridorOutcome(None, 0, "qp_failed", "no route to refine", time.perf_counter() - t0)
     length = _polygon_length(route)
     spacing = min(options.control_spacing * scale, max(length, 1e-300 * scale) / 24.0)
-    P = (route_control_points(route, max(spacing, 1e-12 * scale), degree) - centre) / scale
+    P = (route_control_points(route, max(spacing, 1e-12 * scale), degree, hold_ends) - centre) / scale
+    hold = tuple(i for i, on in ((1, hold_ends[0]), (len(P) - 2, hold_ends[1])) if on)
     obs = convex_obstacles(world, centre, scale)
     bez = bezier_matrices(clamped_uniform_knots(len(P), degree), degree)
     c = scenario.clearance / scale
@@ -175,11 +181,11 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         hi = np.minimum(bhi, P + step[:, None])
         lo = np.minimum(lo, hi)
         Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, lo, hi, tighten=delta,
-                                              weight=options.smoothing, solver=options.qp_solver)
+                                              weight=options.smoothing, solver=options.qp_solver, hold=hold)
         if not ok:
             # the tightening can close a passage exactly 2 * clearance wide: try without it once
             Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, np.minimum(lo, P), np.maximum(hi, P),
-                                                  weight=options.smoothing, solver=options.qp_solver)
+                                                  weight=options.smoothing, solver=options.qp_solver, hold=hold)
         if not ok:
             status, message, it = "qp_failed", f"the QP failed ({qp_status})", it - 1
             break
@@ -196,6 +202,11 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         e_old = e_new
     ctrl = P * scale + centre
     ctrl[0], ctrl[-1] = scenario.start, scenario.goal
+    # held points exactly where the route puts them (the normalisation round trip rounds)
+    if hold_ends[0]:
+        ctrl[1] = route[1]
+    if hold_ends[1]:
+        ctrl[-2] = route[-2]
     curve = BSplineCurve.clamped(ctrl, degree)
     if not message:
         message = f"{status} after {it} QP iteration(s)"
