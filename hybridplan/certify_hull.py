@@ -117,14 +117,16 @@ def _grid_marks(grid, lo: np.ndarray, hi: np.ndarray) -> list:
 
 
 def _hull_distances(world: World, hulls: np.ndarray) -> np.ndarray:
-    """Exact distance from each hull to the nearest obstacle (negative when they overlap), ``(S,)``."""
+    """Exact distance from each hull to the nearest obstacle (negative when they overlap, ``-inf``
+    when an obstacle point lies inside the hull), ``(S,)``."""
     m = hulls.shape[1]
     i, j = np.array(list(combinations(range(m), 2))).T
     if not world.obstacles:
         return np.full(len(hulls), np.inf)
     d = world.segment_clearance(hulls[:, i], hulls[:, j]).min(axis=1)
-    inside = _contains_obstacle(world, hulls)
-    d[inside] = np.minimum(d[inside], -np.finfo(float).tiny)
+    # an obstacle point strictly inside a hull: the hull meets the obstacle's interior, whatever
+    # the clearance and however small the overlap; no slack may accept it
+    d[_contains_obstacle(world, hulls)] = -np.inf
     return d
 
 

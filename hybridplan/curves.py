@@ -124,7 +124,9 @@ def _bezier_matrices(knots: tuple, p: int) -> np.ndarray:
 
     t = np.asarray(knots)
     n = len(t) - p - 1
-    tau = np.arange(p + 1) / p if p > 0 else np.zeros(1)
+    # interior nodes: at a span's end the basis would be evaluated in the next span, which differs
+    # from this span's polynomial where the curve may jump (an interior knot of multiplicity p + 1)
+    tau = (np.arange(p + 1) + 0.5) / (p + 1)
     bern = np.array([[comb(p, i) * x**i * (1 - x) ** (p - i) for i in range(p + 1)] for x in tau])
     out = np.tile(np.eye(p + 1), (n - p, 1, 1))
     for s in range(n - p):
@@ -184,8 +186,21 @@ class BSplineCurve:
         return np.linspace(a, b, n)
 
     def __call__(self, u: np.ndarray, deriv: int = 0) -> np.ndarray:
-        """Points (or derivatives) at parameters ``u`` ``(m,)``, shape ``(m, 2)``."""
-        return basis_matrix(self.knots, self.degree, u, deriv) @ self.control_points
+        """Points (or derivatives) at parameters ``u`` ``(m,)``, shape ``(m, 2)``.
+
+        Evaluated by scipy's de Boor routine (``O(m p^2)``; a dense basis matrix would cost
+        ``O(m n)``), with ``u`` clipped to the domain like :func:`basis_matrix`.
+        """
+        u = np.clip(np.atleast_1d(np.asarray(u, dtype=float)), *self.domain)
+        if deriv > self.degree:
+            return np.zeros((len(u), 2))
+        return self._scipy(u, nu=deriv)
+
+    @cached_property
+    def _scipy(self):
+        from scipy.interpolate import BSpline
+
+        return BSpline(self.knots, self.control_points, self.degree, extrapolate=False)
 
     def sample(self, n: int) -> np.ndarray:
         """``n`` points at evenly spaced parameters, shape ``(n, 2)``."""

@@ -316,8 +316,6 @@ def test_touching_opens_no_zero_width_shortcut(family):
             continue
         base = cached_shortest_path(sc)
         sealed = shortest_path(sc.replace(clearance=1e-8 * sc.world.size))
-        if family == "maze" and sealed.status == "unreachable":
-            continue  # the oracle's own flakiness at tiny clearances (test_oracle_regressions)
         assert sealed.solved, (sc.name, sealed.message)
         assert sealed.length - base.length <= 1e-6 * base.length, sc.name
         checked += 1

@@ -80,21 +80,33 @@ def qp_solver(n: int, n_spans: int, k: int, degree: int, weight: float, solver: 
 
 @lru_cache(maxsize=64)
 def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: tuple):
-    """Sparse pattern of the constraint matrix over all ``2 n`` coordinates, the energy matrix, the
-    Hessian of the free points and the free coordinate columns."""
+    """The fixed data of one QP shape (cached): the constraint matrix's sparsity split into the free
+    points' columns (in CSC order) and the held points' columns (moved to the right-hand side),
+    the energy matrix, and the free points' Hessian."""
     import scipy.sparse as sp
 
     p1 = degree + 1
     s_, j_, r_, i_, d_ = np.meshgrid(np.arange(n_spans), np.arange(k), np.arange(p1), np.arange(p1),
                                      np.arange(2), indexing="ij")
     rows = ((s_ * k + j_) * p1 + r_).ravel()
-    cols = (2 * (s_ + i_) + d_).ravel()
+    point = (s_ + i_).ravel()
+    coord = d_.ravel()
     m = _energy_matrix(n, weight)
     free = np.setdiff1d(np.arange(n), fixed)
+    slot = np.full(n, -1)
+    slot[free] = np.arange(len(free))
+    is_free = slot[point] >= 0
+    col = 2 * slot[point] + coord                       # column among the free coordinates
+    f_idx = np.flatnonzero(is_free)
+    order = f_idx[np.lexsort((rows[f_idx], col[f_idx]))]
+    indptr = np.searchsorted(col[order], np.arange(2 * len(free) + 1))
     h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
-    free_cols = np.stack([2 * free, 2 * free + 1], axis=1).ravel()
-    fixed_cols = np.stack([2 * np.asarray(fixed), 2 * np.asarray(fixed) + 1], axis=1).ravel()
-    return rows, cols, m, free, h_free, free_cols, fixed_cols
+    held = np.flatnonzero(~is_free)
+    hslot = np.full(n, -1)
+    hslot[list(fixed)] = np.arange(len(fixed))
+    held_pos = 2 * hslot[point[held]] + coord[held]     # position in the held points' coordinates
+    return dict(order=order, indices=rows[order], indptr=indptr, n_rows=n_spans * k * p1, free=free,
+                h_free=h_free, m=m, held=held, held_rows=rows[held], held_pos=held_pos)
 
 
 def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
@@ -104,18 +116,18 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
     n = len(ctrl)
     n_spans, k = normals.shape[:2]
     p1 = bezier.shape[1]
-    rows, cols, m, free, h_free, free_cols, fixed_cols = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
+    st = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
+    free = st["free"]
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
-    a = sp.csc_matrix((vals, (rows, cols)), shape=(n_spans * k * p1, 2 * n))
-    held = ctrl[list(fixed)]
-    rhs = lba - a[:, fixed_cols] @ held.reshape(-1)
-    a_free = a[:, free_cols]
-    g = (2.0 * (m[np.ix_(free, list(fixed))] @ held) - 2.0 * PROX * ctrl[free]).reshape(-1)
+    a_free = sp.csc_matrix((vals[st["order"]], st["indices"], st["indptr"]), shape=(st["n_rows"], 2 * len(free)))
+    held = ctrl[list(fixed)].reshape(-1)
+    rhs = lba - np.bincount(st["held_rows"], weights=vals[st["held"]] * held[st["held_pos"]], minlength=len(lba))
+    g = (2.0 * (st["m"][np.ix_(free, list(fixed))] @ ctrl[list(fixed)]) - 2.0 * PROX * ctrl[free]).reshape(-1)
     solver = piqp.SparseSolver()
     solver.settings.verbose = False
     solver.settings.eps_abs = 1e-10
     solver.settings.eps_rel = 1e-10
-    solver.setup(h_free, g, None, None, a_free, rhs, np.full(len(rhs), np.inf),
+    solver.setup(st["h_free"], g, None, None, a_free, rhs, np.full(len(rhs), np.inf),
                  lo[free].reshape(-1), hi[free].reshape(-1))
     status = solver.solve()
     name = str(status).split(".")[-1]

@@ -60,7 +60,7 @@ class CorridorOptions:
         Obstacles within this fraction of the world's diagonal of a span get a plane; the trust
         region never lets a point move farther.
     max_iterations : int, default 60
-    tol : float, default 1e-6
+    tol : float, default 1e-5
         Stop when an iteration lowers the energy by less than this fraction.
     smoothing : float, default 0.01
         Weight of the control polygon's bending energy beside its length energy.
@@ -74,7 +74,7 @@ class CorridorOptions:
     rows_per_point: int = 12
     reach: float = 0.01
     max_iterations: int = 60
-    tol: float = 1e-6
+    tol: float = 1e-5
     smoothing: float = 0.01
     margin: float = 1e-8
     qp_solver: str = "piqp"
