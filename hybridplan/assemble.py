@@ -116,9 +116,11 @@ def finish(
     extra = dict(metrics or {})
     opts = dataclasses.asdict(options) if dataclasses.is_dataclass(options) else dict(options or {})
     cert: Certificate | None = None
+    poly_clear: float | None = None
     if curve is not None:
         curve_cert = certify_curve(curve, scenario.world, scenario.clearance, scenario.max_curvature)
         poly, poly_cert = dense_path(curve, scenario, densify=curve_cert.feasible)
+        poly_clear = poly_cert.min_clearance
         lo, hi = curve.domain
         cert = _check_ends(_combine(curve_cert, poly_cert), curve(np.array([lo, hi])), scenario)
         p, kn = curve.degree, curve.knots
@@ -132,6 +134,7 @@ def finish(
     elif path is not None and len(path) >= 2:
         poly = np.asarray(path, dtype=float)
         cert = certify_polyline(poly, scenario.world, scenario.clearance, scenario.max_curvature)
+        poly_clear = cert.min_clearance if len(poly) >= 2 and np.all(np.isfinite(poly)) else None
         cert = _check_ends(cert, poly[[0, -1]], scenario)
         cert = _check_headings(cert, poly, scenario)
         length = polyline_length(poly)
@@ -151,7 +154,8 @@ def finish(
     parts = [message] if message else []
     if cert is not None:
         parts.append(cert.message)
-    out_metrics = path_metrics(poly, scenario.world, scenario.clearance, curve) if len(poly) >= 2 else {}
+    out_metrics = (path_metrics(poly, scenario.world, scenario.clearance, curve, min_clearance=poly_clear)
+                   if len(poly) >= 2 else {})
     if cert is not None:
         out_metrics["certified_min_clearance"] = cert.min_clearance
         if cert.max_curvature is not None:

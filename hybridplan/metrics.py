@@ -55,7 +55,8 @@ def curve_smoothness(curve: BSplineCurve, n: int = 2000) -> dict[str, float]:
     }
 
 
-def path_metrics(path: np.ndarray, world: World, clearance: float, curve: BSplineCurve | None = None) -> dict:
+def path_metrics(path: np.ndarray, world: World, clearance: float, curve: BSplineCurve | None = None,
+                 min_clearance: float | None = None) -> dict:
     """The figures reported with every plan.
 
     Returns
@@ -66,12 +67,18 @@ def path_metrics(path: np.ndarray, world: World, clearance: float, curve: BSplin
         and ``total_turning_angle`` (radians), and for curves ``max_curvature`` (1/m),
         ``curvature_integral`` (``integral kappa^2 ds``, 1/m) and ``bending_energy``; for polylines the
         curvature figures are ``None`` (curvature is impulsive at corners).
+
+    ``min_clearance``, when given, is the polyline's exact clearance already computed by its
+    certificate (:func:`hybridplan.certify.certify_polyline`), so it is not computed twice.
     """
     path = np.asarray(path, dtype=float)
     out: dict = {}
     if len(path) < 2:
         return out
-    mc = world.polyline_clearance(path) if world.obstacles else float("inf")
+    if min_clearance is not None:
+        mc = min_clearance
+    else:
+        mc = world.polyline_clearance(path) if world.obstacles else float("inf")
     out["min_clearance"] = float(mc)
     out["clearance_margin"] = float(mc - clearance)
     out["bounds_margin"] = float(world.bounds_margin(path).min())
