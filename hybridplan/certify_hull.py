@@ -28,9 +28,10 @@ from itertools import combinations
 
 import numpy as np
 
+from .geometry.separation import points_inside_hulls
 from .world import World
 
-__all__ = ["HullProof", "prove_hull", "contact_tolerance", "points_inside_hulls"]
+__all__ = ["HullProof", "prove_hull", "contact_tolerance"]
 
 
 def contact_tolerance(world: World) -> float:
@@ -61,23 +62,6 @@ class HullProof:
     min_clearance: float
     bounds_ok: bool
     n_hulls: int
-
-
-def points_inside_hulls(hulls: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Whether each point lies strictly inside its hull: ``hulls (S, m, 2)``, ``points (S, 2)`` -> ``(S,)``."""
-    m = hulls.shape[1]
-    out = np.zeros(len(points), dtype=bool)
-    for a, b, c in combinations(range(m), 3):
-        pa, pb, pc = hulls[:, a], hulls[:, b], hulls[:, c]
-        d1 = _cross(pb - pa, points - pa)
-        d2 = _cross(pc - pb, points - pb)
-        d3 = _cross(pa - pc, points - pc)
-        out |= ((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))
-    return out
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def _contains_obstacle(world: World, hulls: np.ndarray) -> np.ndarray:

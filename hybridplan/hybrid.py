@@ -63,14 +63,22 @@ def _coerce(value: Any, typ: type, name: str):
 
 @dataclass(frozen=True)
 class HybridOptions:
-    """Options of method ``hybrid``.
+    """Options of method ``hybrid`` (:mod:`hybridplan.hybrid_method`).
 
     Attributes
     ----------
     pso : SeedPlannerOptions
         The global search (defaults: the seed paper's PSO over 3 free B-spline control points).
+    corridor : CorridorOptions
+        The corridor refinement of every route (see
+        :class:`hybridplan.search.corridor_refine.CorridorOptions`).
     refine : RefineOptions
-        The refinement (see :class:`hybridplan.refine.RefineOptions`).
+        The IPOPT refinement (see :class:`hybridplan.refine.RefineOptions`): the curvature polish,
+        the refinement of Dubins-joined routes, and the fallback on occupancy grids.
+
+    The remaining options steer only that IPOPT fallback (:func:`run_nlp_hybrid`, used when no
+    corridor curve is certified on a world with occupancy grids):
+
     multistart : int, default 1
         PSO solutions of distinct homotopy classes to refine (the best of each class, by PSO cost);
         the shortest certified refinement wins.
@@ -89,8 +97,6 @@ class HybridOptions:
         the exact optimum means the PSO chose a longer route around the obstacles, which a local
         refinement cannot change: the tangent-graph route is then refined too and the shorter
         certified path kept. ``None`` turns the check off (the seed method's route stands).
-    corridor : CorridorOptions
-        The corridor refinement (see :class:`hybridplan.search.corridor_refine.CorridorOptions`).
     """
 
     pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)

@@ -31,7 +31,7 @@ import numpy as np
 from .assemble import finish
 from .global_search import outcome_result, search
 from .grid_search import grid_search
-from .hybrid import PSO_TIME_SHARE, HybridOptions, run_nlp_hybrid
+from .hybrid import _UNREACHABLE, PSO_TIME_SHARE, HybridOptions, run_nlp_hybrid
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
 from .scenario import Scenario
@@ -42,11 +42,6 @@ from .search.routes import dubins_route, exact_route, heading_legs, taut_route
 __all__ = ["run_hybrid"]
 
 
-_UNREACHABLE = {
-    True: "the exact oracle proves the goal unreachable",
-    False: "the grid search proves the goal unreachable (start and goal are separated even in its "
-           "over-approximation of the free space)",
-}
 
 
 def _core_route(scenario: Scenario):
@@ -188,24 +183,11 @@ def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOption
                              "refinement feasible by construction, certified")
 def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
                callback=None) -> PlanResult:
-    """Run method ``hybrid`` (see the module docstring).
-
-    Parameters
-    ----------
-    scenario : Scenario
-    options : HybridOptions
-    seed : int
-        Seed of the PSO (everything after it is deterministic).
-    time_limit : float, optional
-        Seconds; the PSO may use 60 % of it, later stages start no new iteration after it.
-    callback : callable, optional
-        Passed to the PSO: ``callback(iteration, best_cost)``.
-
-    Returns
-    -------
-    PlanResult
-        ``stages["pso"]`` holds the global search's own result and ``stages["refine"]`` the
-        winning refinement's.
+    """Run method ``hybrid`` (see the module docstring) with the PSO seeded by ``seed`` (everything
+    after it is deterministic). Of a ``time_limit`` (seconds) the PSO may use 60 %; later stages start
+    no new iteration after it. ``callback(iteration, best_cost)`` follows the PSO.
+    ``stages["pso"]`` of the result holds the global search's own result and ``stages["refine"]``
+    the winning refinement's.
     """
     options = coerce_options(HybridOptions, options)
     t0 = time.perf_counter()

@@ -27,9 +27,9 @@ from itertools import combinations
 
 import numpy as np
 
-from .decompose import convex_pieces
+from .decompose import convex_pieces, cross2
 
-__all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes"]
+__all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes", "points_inside_hulls"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,7 +150,7 @@ def _circle_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, o_
     p = cand[np.arange(len(k)), k]
     n, ok = _unit(p - o)
     # inside the hull, or the hull passes through the centre: push away from the centre of mass
-    inside = _inside_hull(q, o) | ~ok
+    inside = points_inside_hulls(q, o) | ~ok
     if np.any(inside):
         alt, ok2 = _unit(q[inside].mean(axis=1) - o[inside])
         alt[~ok2] = (1.0, 0.0)
@@ -159,24 +159,21 @@ def _circle_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, o_
     return n, b
 
 
-def _inside_hull(q: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Whether points ``x`` (P, 2) lie strictly inside the convex hull of ``q`` (P, m, 2)."""
-    m = q.shape[1]
-    out = np.zeros(len(x), dtype=bool)
-    if m < 3:
-        return out
-    # a point is inside the hull iff it is strictly inside one of the triangles of its points
+def points_inside_hulls(hulls: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Whether each point lies strictly inside its hull: ``hulls (S, m, 2)``, ``points (S, 2)`` -> ``(S,)``.
+
+    A point is strictly inside the convex hull of a small set iff it is strictly inside one of the
+    triangles of the set's points (points on the hull's diagonals are caught by distance tests).
+    """
+    m = hulls.shape[1]
+    out = np.zeros(len(points), dtype=bool)
     for a, b, c in combinations(range(m), 3):
-        pa, pb, pc = q[:, a], q[:, b], q[:, c]
-        d1 = _cross(pb - pa, x - pa)
-        d2 = _cross(pc - pb, x - pb)
-        d3 = _cross(pa - pc, x - pc)
+        pa, pb, pc = hulls[:, a], hulls[:, b], hulls[:, c]
+        d1 = cross2(pb - pa, points - pa)
+        d2 = cross2(pc - pb, points - pb)
+        d3 = cross2(pa - pc, points - pc)
         out |= ((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))
     return out
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_idx: np.ndarray, clearance: float):
