@@ -8,6 +8,8 @@ is the minimum of the world's own point distances over 20 000 samples.
 
 from functools import lru_cache
 
+import dataclasses
+
 import numpy as np
 import pytest
 import shapely.geometry as sg
@@ -490,15 +492,24 @@ def test_zero_iterations_is_the_route_itself(kind, seed, scale):
                                              ("circles-contact", 1, 1e3)],
                          ids=["seed-env2", "slit-1", "maze-0", "circles-contact-1-x1000"])
 def test_every_iterate_is_feasible(kind, seed, scale):
-    """Iterate k is the result of ``max_iterations=k`` (deterministic): each one is checked densely."""
+    """Iterate k is the result of ``max_iterations=k`` (deterministic): each one is checked densely,
+    for both objectives (``tol=0``: iterate while the objective still drops)."""
     sc, orc, route = scene(kind, seed, scale)
-    final = refined(kind, seed, scale)
+    # the length objective usually settles in one or two QPs, the energy objective takes several
+    _check_iterates(sc, route, CorridorOptions(objective="energy", tol=0.0, max_iterations=12), 2)
+    _check_iterates(sc, route, CorridorOptions(objective="length", tol=0.0, max_iterations=12), 1)
+
+
+def _check_iterates(sc, route, opts, at_least):
+    final = corridor_refine(sc, route, opts)
     n = final.iterations
-    assert n >= 3
+    assert n >= at_least, final.message
     ks = sorted({1, 2, 3, 4, 6, 9, n // 2, n} - {0})
     prev = None
     for k in ks:
-        out = corridor_refine(sc, route, CorridorOptions(max_iterations=k))
+        if k > n:
+            continue
+        out = corridor_refine(sc, route, dataclasses.replace(opts, max_iterations=k))
         assert out.iterations == k
         dense_check(sc, out.curve, n=20000, what=f"{sc.name} iterate {k}")
         if prev is not None:
@@ -511,7 +522,7 @@ def test_every_iterate_is_feasible(kind, seed, scale):
 @pytest.mark.parametrize("kind,seed,scale", [("builtin", "seed-env1", 1.0), ("slit", 1, 1.0)], ids=["seed-env1", "slit-1"])
 def test_other_qp_backends_are_feasible_too(solver, kind, seed, scale):
     sc, orc, route = scene(kind, seed, scale)
-    out = corridor_refine(sc, route, CorridorOptions(qp_solver=solver, max_iterations=20))
+    out = corridor_refine(sc, route, CorridorOptions(qp_solver=solver, max_iterations=20, objective="energy"))
     assert out.status in ("converged", "max_iterations", "qp_inexact"), out.message
     length = dense_check(sc, out.curve, what=f"{sc.name} {solver}")
     assert length >= orc.length * (1 - 1e-6)

@@ -109,7 +109,19 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
                 h_free=h_free, m=m, held=held, held_rows=rows[held], held_pos=held_pos)
 
 
-def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
+def _weighted_energy(n: int, weight: float, seg_w: np.ndarray):
+    """``sum w_i |P_{i+1} - P_i|^2 + weight sum |second differences|^2`` as a sparse ``(n, n)`` matrix."""
+    import scipy.sparse as sp
+
+    d1 = sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csr")
+    m = d1.T @ sp.diags(seg_w) @ d1
+    if weight > 0 and n >= 3:
+        d2 = sp.diags([np.ones(n - 2), -2.0 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n), format="csr")
+        m = m + weight * (d2.T @ d2)
+    return m.toarray()
+
+
+def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
     import piqp
     import scipy.sparse as sp
 
@@ -118,6 +130,10 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
     p1 = bezier.shape[1]
     st = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
     free = st["free"]
+    if seg_w is not None:
+        m = _weighted_energy(n, weight, seg_w)
+        h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
+        st = {**st, "m": m, "h_free": h_free}
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
     a_free = sp.csc_matrix((vals[st["order"]], st["indices"], st["indptr"]), shape=(st["n_rows"], 2 * len(free)))
     held = ctrl[list(fixed)].reshape(-1)
@@ -140,7 +156,8 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed):
 
 def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
                       lo: np.ndarray, hi: np.ndarray, *, tighten: float = 0.0, weight: float = 0.0,
-                      solver: str = "piqp", hold: tuple = ()) -> tuple[np.ndarray, bool, str]:
+                      solver: str = "piqp", hold: tuple = (), seg_weights: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, bool, str]:
     """One QP solve.
 
     Parameters
@@ -160,6 +177,11 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     hold : tuple of int
         Further control points held where they are (e.g. the second and last but one, which fix
         the end tangents to the headings).
+    seg_weights : ndarray (n - 1,), optional
+        Weights ``w_i`` of the control polygon's segments in the energy (PIQP only): with
+        ``w_i = 1 / |P_{i+1} - P_i|`` of the current points the energy majorises the polygon's
+        length, so repeated solves shorten the length itself (iteratively reweighted least
+        squares) instead of also evening out the spacing.
 
     Returns
     -------
@@ -174,7 +196,7 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     lba = _row_bounds(offsets, p1, tighten).reshape(-1)
     fixed = tuple(sorted({0, n - 1, *(int(i) % n for i in hold)}))
     if solver == "piqp":
-        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed)
+        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_weights)
     import casadi as ca
 
     with _LOCK:

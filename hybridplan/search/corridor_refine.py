@@ -78,6 +78,7 @@ class CorridorOptions:
     smoothing: float = 0.01
     margin: float = 1e-8
     qp_solver: str = "piqp"
+    objective: str = "length"
 
     def __post_init__(self):
         check_float(self.control_spacing, "control_spacing", 0.0, open_low=True)
@@ -89,6 +90,10 @@ class CorridorOptions:
         check_float(self.margin, "margin", 0.0)
         if self.qp_solver not in _QP_SOLVERS:
             raise OptionsError("qp_solver", f"one of {list(_QP_SOLVERS)}", self.qp_solver)
+        if self.objective not in ("length", "energy"):
+            raise OptionsError("objective", "'length' or 'energy'", self.objective)
+        if self.objective == "length" and self.qp_solver != "piqp":
+            raise OptionsError("objective", "'energy' with a CasADi QP solver (reweighting needs PIQP)", self.objective)
 
 
 @dataclass
@@ -168,7 +173,12 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     blo = (np.array([x0, y0]) - centre) / scale + delta
     bhi = (np.array([x1, y1]) - centre) / scale - delta
     history = [_polygon_length(P) * scale]
-    e_old = energy(P, options.smoothing)
+    reweight = options.objective == "length"
+
+    def objective(Q):
+        return _polygon_length(Q) if reweight else energy(Q, options.smoothing)
+
+    e_old = objective(P)
     status, message, it = "max_iterations", "", 0
     for it in range(1, options.max_iterations + 1):
         if deadline is not None and time.perf_counter() >= deadline:
@@ -180,12 +190,19 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         lo = np.maximum(blo, P - step[:, None])
         hi = np.minimum(bhi, P + step[:, None])
         lo = np.minimum(lo, hi)
+        seg_w = None
+        if reweight:
+            seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+            floor = 0.25 * max(float(seg.mean()), 1e-300)
+            seg_w = floor * 4.0 / np.maximum(seg, floor)  # ~1 for typical segments
         Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, lo, hi, tighten=delta,
-                                              weight=options.smoothing, solver=options.qp_solver, hold=hold)
+                                              weight=options.smoothing, solver=options.qp_solver, hold=hold,
+                                              seg_weights=seg_w)
         if not ok:
             # the tightening can close a passage exactly 2 * clearance wide: try without it once
             Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, np.minimum(lo, P), np.maximum(hi, P),
-                                                  weight=options.smoothing, solver=options.qp_solver, hold=hold)
+                                                  weight=options.smoothing, solver=options.qp_solver, hold=hold,
+                                                  seg_weights=seg_w)
         if not ok:
             status, message, it = "qp_failed", f"the QP failed ({qp_status})", it - 1
             break
@@ -193,7 +210,7 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         if len(si) and float((np.einsum("qd,qrd->qr", nn, span_sets(Pn, bez)[si]) - bb[:, None]).min()) < -ROUNDING:
             status, message, it = "qp_inexact", "the QP's solution crossed a plane; the last feasible iterate kept", it - 1
             break
-        e_new = energy(Pn, options.smoothing)
+        e_new = objective(Pn)
         P = Pn
         history.append(_polygon_length(P) * scale)
         if e_old - e_new <= options.tol * e_old:
