@@ -480,3 +480,85 @@ def test_path_along_collinear_grown_edges(name, k, scale):
     if scale == 1.0:
         check_path(sc, res)
         assert_bracketed(sc, res)  # the independent polygonised visibility graph agrees
+
+
+# ------------------------------------------------------------------------------------------------
+# the lazy A* solver against the full tangent graph
+# ------------------------------------------------------------------------------------------------
+def _same_answer(sc, rel=1e-9):
+    full = shortest_path(sc, method="full")
+    lazy = shortest_path(sc, method="lazy")
+    assert lazy.status == full.status
+    if full.status == "solved":
+        assert math.isclose(lazy.length, full.length, rel_tol=rel, abs_tol=1e-12)
+        check_path(sc, lazy)
+    return full
+
+
+def mixed_world(seed):
+    """A denser world of circles and convex polygons, clearance 0 or > 0 (alternating with the seed)."""
+    rng = np.random.default_rng(1000 + seed)
+    bounds = (0.0, 0.0, 30.0, 20.0)
+    c = [0.0, 0.25, 0.0, 0.5][seed % 4]
+    start, goal = np.array([1.0, rng.uniform(1, 19)]), np.array([29.0, rng.uniform(1, 19)])
+    obs = []
+    for _ in range(int(rng.integers(10, 40))):
+        ctr = rng.uniform([2, -1], [28, 21])
+        obs.append(Circle((float(ctr[0]), float(ctr[1])), float(rng.uniform(0.3, 2.0))))
+    for _ in range(int(rng.integers(1, 6))):
+        ctr = rng.uniform([3, 1], [27, 19])
+        k = int(rng.integers(3, 8))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        pts = ctr + rng.uniform(0.6, 2.5) * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        hull = pts[ConvexHull(pts).vertices]
+        obs.append(Polygon(tuple((float(x), float(y)) for x, y in hull)))
+    obs = [o for o in obs if float(np.min(World(bounds, (o,)).clearance(np.stack([start, goal])))) > c + 0.1]
+    return Scenario(f"mixed-{seed}", World(bounds, tuple(obs)), tuple(start), tuple(goal), clearance=c)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_lazy_equals_full_on_mixed_worlds(seed):
+    _same_answer(mixed_world(seed))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_lazy_equals_full_on_bracketed_worlds(seed):
+    _same_answer(random_world(seed))
+
+
+def test_lazy_equals_full_worlds_are_nontrivial():
+    # the comparison is not vacuous: both clearances, solved detours and unreachable goals occur
+    kinds = set()
+    for seed in range(40):
+        sc = mixed_world(seed)
+        res = shortest_path(sc, method="full")
+        detour = res.solved and res.length > math.dist(sc.start, sc.goal) + 1e-3
+        kinds.add((sc.clearance > 0, res.status, detour))
+    assert (False, "solved", True) in kinds and (True, "solved", True) in kinds
+
+
+@pytest.mark.parametrize("n,seed,clearance", [(100, 1, 0.0), (300, 2, 0.0), (300, 3, 0.4), (600, 4, 0.0)])
+def test_lazy_equals_full_on_random_circle_worlds(n, seed, clearance):
+    from hybridplan import random_scenario
+
+    _same_answer(random_scenario(n, seed=seed, clearance=clearance))
+
+
+@pytest.mark.parametrize("name", ["bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit",
+                                  "dense-clearance", "nonconvex", "mixed-random"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_lazy_equals_full_on_families(name, seed):
+    from hybridplan.datasets import family_scenario
+
+    _same_answer(family_scenario(name, seed, 1.0))
+
+
+def test_lazy_equals_full_on_dense_1000():
+    from hybridplan.datasets import family_scenario
+
+    _same_answer(family_scenario("dense-1000", 0, 1.0))
+
+
+def test_unknown_method():
+    with pytest.raises(ValueError):
+        shortest_path(scen([], (0, 0), (1, 1)), method="nope")

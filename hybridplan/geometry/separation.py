@@ -193,19 +193,27 @@ def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_i
     dirs = np.concatenate([d1.reshape(len(q), -1, 2), d2.reshape(len(q), -1, 2)], axis=1)
     k = np.argmin(np.einsum("pki,pki->pk", dirs, dirs), axis=1)
     closest, closest_ok = _unit(dirs[rows, k])
-    # candidates 2 and 3: outward edge normals of the piece, both normals of q's pair segments
-    e = w - v
-    edge_n, edge_ok = _unit(np.stack([e[..., 1], -e[..., 0]], axis=-1))
-    s = q[:, j] - q[:, i]
-    seg_n, seg_ok = _unit(np.stack([s[..., 1], -s[..., 0]], axis=-1))
-    cands = np.concatenate([closest[:, None, :], edge_n, seg_n, -seg_n], axis=1)     # (P, C, 2)
-    valid = np.concatenate([closest_ok[:, None], edge_ok, seg_ok, seg_ok], axis=1)
-    support = np.einsum("pci,pvi->pcv", cands, v).max(axis=-1)
-    low = np.einsum("pci,pmi->pcm", cands, q).min(axis=-1)
-    gap = np.where(valid, low - support, -np.inf)
-    best = np.argmax(gap, axis=1)
-    n = cands[rows, best]
-    b = support[rows, best] + clearance
+    sup1 = np.einsum("pi,pvi->pv", closest, v).max(axis=-1)
+    gap1 = np.where(closest_ok, np.einsum("pi,pmi->pm", closest, q).min(axis=-1) - sup1, -np.inf)
+    n, b = closest.copy(), sup1 + clearance
+    # disjoint sets: the closest-point direction is the best normal. Touching or overlapping sets
+    # (gap ~ 0 or less) also try the piece's edge normals and both normals of q's pair segments
+    hard = np.flatnonzero(gap1 <= 1e-12)
+    if len(hard):
+        qh, vh = q[hard], v[hard]
+        e = w[hard] - vh
+        edge_n, edge_ok = _unit(np.stack([e[..., 1], -e[..., 0]], axis=-1))
+        sg = qh[:, j] - qh[:, i]
+        seg_n, seg_ok = _unit(np.stack([sg[..., 1], -sg[..., 0]], axis=-1))
+        cands = np.concatenate([closest[hard][:, None, :], edge_n, seg_n, -seg_n], axis=1)     # (H, C, 2)
+        valid = np.concatenate([closest_ok[hard][:, None], edge_ok, seg_ok, seg_ok], axis=1)
+        support = np.einsum("pci,pvi->pcv", cands, vh).max(axis=-1)
+        low = np.einsum("pci,pmi->pcm", cands, qh).min(axis=-1)
+        gap = np.where(valid, low - support, -np.inf)
+        best = np.argmax(gap, axis=1)
+        hr = np.arange(len(hard))
+        n[hard] = cands[hr, best]
+        b[hard] = support[hr, best] + clearance
     return n, b
 
 

@@ -1,0 +1,131 @@
+"""Exact shortest collision-free path among grown circles and polygons: the optimality oracle.
+
+Every planner is compared with the length returned here. The oracle solves the problem with the
+path's curvature left unbounded: the shortest path from start to goal that keeps ``clearance`` from
+every obstacle and stays inside the bounds. With every obstacle grown by the clearance (a circle of
+radius ``r`` becomes one of radius ``r + c``; a polygon becomes its Minkowski sum with a disk of
+radius ``c``) that path is made of straight *tangent* segments and *arcs* along the grown boundaries,
+and is found exactly on the tangent (visibility) graph:
+
+* nodes are the start, the goal and the tangent points on the *disks*: the grown circles and, for
+  every polygon, a disk of radius ``c`` around each convex vertex (reflex vertices are never touched
+  by a shortest path). With ``c = 0`` a vertex disk has radius zero and is a single node;
+* line edges are the free tangent segments: start/goal to every disk, the outer and inner bitangents
+  of every pair of disks, and the direct segment from start to goal;
+* arc edges join consecutive tangent points on the same disk when the arc between them is free
+  (not covered by another obstacle, not outside the bounds);
+* the shortest path is found by A* on a *lazily built* graph (default, ``method="lazy"``, module
+  :mod:`.lazy`) or by Dijkstra (``scipy.sparse.csgraph``) on the whole graph (``method="full"``,
+  module :mod:`.full`). Both search the same graph with the same arithmetic and return the same length.
+
+The graph holds every shortest path because a locally shortest path in this free space bends only
+along the (convex) boundaries of grown obstacles; corners where two grown obstacles, or an obstacle and
+the bounds, meet are convex corners of the free space and are never visited. The bounds never need
+edges of their own: a segment between two points in the box stays in the box, and an arc that
+leaves the box is split there and its outside part dropped.
+
+Speed
+-----
+The full graph has O(n^2) candidate bitangents. They are built in vectorised chunks; candidates whose
+tangent point lies on a covered part of its disk are dropped at once (each disk's free arcs are
+computed first), and the rest are tested against the grown circles by marching from both ends
+through a uniform bucket grid of the circles, one cell-sized sub-segment per step, so that a blocked
+segment is usually rejected after testing a few nearby circles. Polygons are then tested exactly,
+only against the segments that reach their bounding box.
+
+The lazy solver builds a disk's candidate segments only when A* (heuristic: the straight distance
+to the goal) first expands a node on that disk, and collision-tests them in order of their A* key,
+a batch at a time, so only the disks and segments near the optimal path are ever looked at (see
+:mod:`.lazy`). The preparation (grown obstacles, every disk's blocked arcs) stays O(n k) for k
+overlapping neighbours per disk. See ``benchmarks/bench_oracle.py`` for times.
+
+Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.full`, :mod:`.lazy`.
+
+Numerical tolerance
+-------------------
+Tangent segments and arcs touch obstacles exactly, so every collision test has a tolerance
+``eps = tol * scale``, where ``scale`` is the larger of the bounds' diagonal and the largest absolute
+bound coordinate and ``tol`` defaults to ``1e-10``: a segment is blocked by a grown disk only if it
+passes closer than ``R - eps`` to the centre, by a grown polygon only if it comes closer than
+``c - eps`` to it (with ``c <= eps`` only if it enters the polygon by more than ``eps``), and a point
+is outside the bounds only if it is more than ``eps`` outside. Arcs use the matching angular
+tolerance ``eps / R``. So the oracle may report a path that dips into an obstacle by at most ``eps``,
+and it may miss a gap narrower than ``eps``.
+
+Pieces
+------
+``OracleResult.pieces`` lists the exact path in order, as plain tuples:
+
+* ``("line", p, q)``: the segment from point ``p`` to point ``q`` (tuples of two floats);
+* ``("arc", center, radius, theta_start, theta_end)``: the arc of the circle ``(center, radius)``
+  from angle ``theta_start`` to ``theta_end`` (radians); ``theta_end - theta_start`` is the signed
+  sweep, positive counter-clockwise. ``radius`` is the *grown* radius.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from .result import OracleResult, pieces_length, sample, supports
+
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "supports", "sample", "pieces_length"]
+
+METHODS = ("lazy", "full")
+
+
+def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
+                  method: str = "lazy") -> OracleResult:
+    """Exact shortest collision-free path of a scenario with circle and polygon obstacles.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The problem; ``clearance`` grows every obstacle, ``max_curvature`` is ignored (the oracle's
+        path is the unconstrained lower bound).
+    tol : float, default 1e-10
+        Relative collision tolerance; the absolute one is ``tol`` times the bounds' scale (see the
+        module docstring).
+    max_angle_step : float, default 0.02
+        Angular step of the dense ``path`` polyline on arcs (see :func:`sample`).
+    method : {"lazy", "full"}
+        ``"lazy"``: A* on the tangent graph, generating a node's edges only when it is expanded;
+        ``"full"``: Dijkstra on the whole tangent graph (every bitangent of every pair of disks). Both
+        search the same graph and return the same length.
+
+    Returns
+    -------
+    OracleResult
+
+    Raises
+    ------
+    ScenarioError
+        If an obstacle is neither a circle nor a polygon (see :func:`supports`).
+    ValueError
+        If ``method`` is not one of :data:`METHODS`.
+    """
+    from .problem import prepare
+
+    if method not in METHODS:
+        raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
+    prep = prepare(scenario, tol)
+    if isinstance(prep, OracleResult):
+        return prep
+    prob, S, G = prep
+    if method == "full":
+        from .full import solve_full
+
+        return solve_full(scenario, prob, S, G, max_angle_step)
+    from .lazy import solve_lazy
+
+    return solve_lazy(scenario, prob, S, G, max_angle_step)
+
+
+@lru_cache(maxsize=32)
+def cached_shortest_path(scenario) -> OracleResult:
+    """:func:`shortest_path` with default settings, cached per scenario (scenarios are immutable).
+
+    ``plan()`` (for the optimality gap) and the hybrid method's fallback share it, so a plan never
+    solves the same oracle twice.
+    """
+    return shortest_path(scenario)

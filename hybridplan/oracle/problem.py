@@ -1,0 +1,467 @@
+"""One scenario prepared for the oracle: grown disks, polygons, free arcs and collision tests."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..world import point_segment_distance, segments_intersect
+from .geometry import _KEY, _TWO_PI, _Grid, _circle_segment_angles, _cross, _unit
+
+# ------------------------------------------------------------------------------------------------
+# the problem, prepared
+# ------------------------------------------------------------------------------------------------
+class _Problem:
+    """Grown obstacles, disks and the acceleration structures of one scenario."""
+
+    def __init__(self, scenario, tol):
+        world = scenario.world
+        self.bounds = tuple(float(v) for v in world.bounds)
+        x0, y0, x1, y1 = self.bounds
+        self.scale = max(math.hypot(x1 - x0, y1 - y0), max(abs(v) for v in self.bounds))
+        self.eps = tol * self.scale
+        c = float(scenario.clearance)
+        self.c = c
+        # a clearance below the tolerance is treated as zero: polygon corners become points
+        self.cp = c if c > self.eps else 0.0
+        circ = world.circles
+        centers = [circ[:, :2]]
+        radii = [circ[:, 2] + c]
+        owner = [np.full(len(circ), -1)]
+        self.polys = []  # (vertices ccw (k,2), bbox grown (4,))
+        for pi, poly in enumerate(world.polygons):
+            v = np.asarray(poly.vertices, dtype=float)
+            if np.sum(_cross(v, np.roll(v, -1, axis=0))) < 0:
+                v = v[::-1].copy()
+            e_in = v - np.roll(v, 1, axis=0)
+            e_out = np.roll(v, -1, axis=0) - v
+            turn = _cross(e_in, e_out)
+            convex = turn > 1e-14 * np.linalg.norm(e_in, axis=1) * np.linalg.norm(e_out, axis=1)
+            lo, hi = v.min(axis=0) - self.cp - self.eps, v.max(axis=0) + self.cp + self.eps
+            self.polys.append((v, np.concatenate([lo, hi]), poly))
+            centers.append(v[convex])
+            radii.append(np.full(int(convex.sum()), self.cp))
+            owner.append(np.full(int(convex.sum()), pi))
+        self.C = np.concatenate(centers).reshape(-1, 2)
+        self.R = np.concatenate(radii)
+        self.owner = np.concatenate(owner).astype(np.int64)
+        self.m = len(self.R)
+        self.is_point = self.R <= self.eps
+        self.R = np.where(self.is_point, 0.0, self.R)
+        self.ncirc = len(circ)
+        # grid over the circle disks only: polygons are tested exactly, separately
+        Rc = self.R[: self.ncirc]
+        w, hgt = x1 - x0, y1 - y0
+        if self.ncirc:
+            # about two disks per cell, and no cell much smaller than a disk: a sub-segment then
+            # meets few cells, each listing few disks (measured best on random worlds)
+            h = max(0.7 * math.sqrt(w * hgt / self.ncirc), float(np.median(Rc)), 1e-9 * self.scale)
+        else:
+            h = max(w, hgt)
+        self.grid = _Grid(self.bounds, self.C[: self.ncirc], Rc, h)
+
+    # -- point tests ------------------------------------------------------------------------
+    def points_blocked(self, pts):
+        """Whether each point is inside a grown obstacle (by more than eps) or outside the bounds."""
+        pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+        x0, y0, x1, y1 = self.bounds
+        e = self.eps
+        bad = (pts[:, 0] < x0 - e) | (pts[:, 0] > x1 + e) | (pts[:, 1] < y0 - e) | (pts[:, 1] > y1 + e)
+        if self.ncirc and len(pts):
+            ix, iy = self.grid.cell_xy(pts)
+            own, disk = self.grid.gather(ix * self.grid.ny + iy, np.arange(len(pts)))
+            d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
+            hit = d < self.R[disk] - e
+            bad[own[hit]] = True
+        for v, box, poly in self.polys:
+            near = ~bad & np.all(pts >= box[:2], axis=1) & np.all(pts <= box[2:], axis=1)
+            if np.any(near):
+                sd = poly.signed_distance(pts[near])
+                idx = np.nonzero(near)[0]
+                bad[idx[sd < self.cp - e]] = True
+        return bad
+
+    # -- free arcs --------------------------------------------------------------------------
+    def build_arc_runs(self):
+        """Blocked angular runs of every positive-radius disk, as sorted key arrays.
+
+        Each disk's circle is split at every angle where it may cross an obstacle boundary (other
+        disks, offset polygon edges, the sides of the bounds, and for a polygon's vertex disk the two
+        edge normals that bound the exposed part); the midpoint of every piece is tested, and runs of
+        blocked pieces are shrunk by the angular tolerance ``eps / R`` (kept whole at angle 0 and 2 pi
+        only where a run continues across the cut: the disk's first and last pieces are both blocked). Keys are ``disk * 16 + angle``.
+        """
+        pos = np.nonzero(~self.is_point)[0]
+        idx_list, ang_list = [], []
+        e = self.eps
+        if len(pos):
+            C, R = self.C[pos], self.R[pos]
+            # disk-disk crossings
+            if len(pos) > 1:
+                tree = cKDTree(C)
+                rmax = float(R.max())
+                nb = tree.query_ball_point(C, R + rmax + e, return_sorted=False)
+                lens = np.fromiter((len(x) for x in nb), dtype=np.int64, count=len(nb))
+                I = np.repeat(np.arange(len(pos)), lens)
+                J = np.fromiter((j for x in nb for j in x), dtype=np.int64, count=int(lens.sum()))
+                keep = I != J
+                I, J = I[keep], J[keep]
+                dv = C[J] - C[I]
+                d = np.linalg.norm(dv, axis=1)
+                m = (d < R[I] + R[J]) & (d > np.abs(R[I] - R[J])) & (d > 0)
+                I, J, dv, d = I[m], J[m], dv[m], d[m]
+                phi = np.arctan2(dv[:, 1], dv[:, 0])
+                ca = np.clip((R[I] ** 2 + d ** 2 - R[J] ** 2) / (2 * R[I] * d), -1.0, 1.0)
+                al = np.arccos(ca)
+                idx_list += [I, I]
+                ang_list += [phi - al, phi + al]
+            # the sides of the bounds
+            x0, y0, x1, y1 = self.bounds
+            for k, val in ((0, x0), (0, x1), (1, y0), (1, y1)):
+                q = (val - C[:, k]) / R
+                m = np.abs(q) <= 1
+                base = np.arccos(np.clip(q[m], -1, 1)) if k == 0 else np.arcsin(np.clip(q[m], -1, 1))
+                ii = np.nonzero(m)[0]
+                if k == 0:
+                    idx_list += [ii, ii]
+                    ang_list += [base, -base]
+                else:
+                    idx_list += [ii, ii]
+                    ang_list += [base, math.pi - base]
+            # polygons: crossings with the (offset) edges; own vertex disks: the edge normals
+            for pi, (v, box, poly) in enumerate(self.polys):
+                near = np.all(C + R[:, None] >= box[:2], axis=1) & np.all(C - R[:, None] <= box[2:], axis=1)
+                ii = np.nonzero(near)[0]
+                if len(ii) == 0:
+                    continue
+                a, b = v, np.roll(v, -1, axis=0)
+                ed = b - a
+                nrm = np.stack([ed[:, 1], -ed[:, 0]], axis=1) / np.linalg.norm(ed, axis=1)[:, None]  # outward (ccw)
+                if self.cp > 0:
+                    sa = np.concatenate([a + self.cp * nrm, a - self.cp * nrm])
+                    sb = np.concatenate([b + self.cp * nrm, b - self.cp * nrm])
+                else:
+                    sa, sb = a, b
+                (w1, w2), (g1, g2) = _circle_segment_angles(
+                    C[ii][:, None, :], R[ii][:, None], sa[None], sb[None]
+                )
+                idx_list += [ii[w1[0]], ii[w2[0]]]
+                ang_list += [g1, g2]
+                own = np.nonzero(self.owner[pos] == pi)[0]
+                if len(own):
+                    # which vertex each own disk sits on, and the normals of its two edges
+                    vid = np.argmin(np.linalg.norm(C[own][:, None, :] - v[None], axis=2), axis=1)
+                    n_out = nrm[vid]
+                    n_in = nrm[(vid - 1) % len(v)]
+                    idx_list += [own, own]
+                    ang_list += [np.arctan2(n_out[:, 1], n_out[:, 0]), np.arctan2(n_in[:, 1], n_in[:, 0])]
+        npos = len(pos)
+        # always cut at 0 and 2 pi so that no piece wraps
+        idx_list += [np.arange(npos), np.arange(npos)]
+        ang_list += [np.zeros(npos), np.full(npos, _TWO_PI)]
+        idx = np.concatenate(idx_list).astype(np.int64)
+        ang = np.concatenate(ang_list)
+        isend = ang == _TWO_PI
+        ang = np.where(isend, _TWO_PI, np.mod(ang, _TWO_PI))
+        order = np.lexsort((ang, idx))
+        idx, ang = idx[order], ang[order]
+        # pieces between consecutive cuts of the same disk
+        same = idx[1:] == idx[:-1]
+        pa, pb, pd = ang[:-1][same], ang[1:][same], idx[:-1][same]
+        mid = 0.5 * (pa + pb)
+        disk = pos[pd]
+        mpts = self.C[disk] + self.R[disk][:, None] * _unit(mid)
+        blocked = self.points_blocked(mpts) & (pb > pa)
+        # zero-length pieces inherit nothing: they neither start nor end runs
+        nonzero = pb > pa
+        pa, pb, pd, blocked, disk = pa[nonzero], pb[nonzero], pd[nonzero], blocked[nonzero], disk[nonzero]
+        prev_b = np.concatenate([[False], blocked[:-1] & (pd[1:] == pd[:-1])])
+        next_b = np.concatenate([blocked[1:] & (pd[1:] == pd[:-1]), [False]])
+        run_s = blocked & ~prev_b
+        run_e = blocked & ~next_b
+        tol_ang = np.minimum(e / np.maximum(self.R[disk], 1e-300), 0.1)
+        # a run is kept whole at angle 0 (2 pi) only where it really continues across the cut, i.e.
+        # the disk's last (first) piece is blocked too. A run that merely *starts* at 0 or *ends*
+        # at 2 pi is shrunk like any other: on an axis-aligned polygon the edge normal at angle 0
+        # bounds the exposed arc of a vertex disk, and the tangent point there (a segment along a
+        # vertical grown edge) must stay valid.
+        first_b = np.zeros(npos, dtype=bool)
+        last_b = np.zeros(npos, dtype=bool)
+        at0 = pa <= 0.0
+        at2pi = pb >= _TWO_PI
+        first_b[pd[at0]] = blocked[at0]
+        last_b[pd[at2pi]] = blocked[at2pi]
+        s = np.where((pa[run_s] <= 0.0) & last_b[pd[run_s]], -1.0, pa[run_s] + tol_ang[run_s])
+        en = np.where((pb[run_e] >= _TWO_PI) & first_b[pd[run_e]], _TWO_PI + 1.0, pb[run_e] - tol_ang[run_e])
+        d_s = disk[run_s]
+        keep = s < en
+        self.run_start = np.sort(d_s[keep] * _KEY + s[keep])
+        self.run_end = np.sort(d_s[keep] * _KEY + en[keep])
+
+    def angle_valid(self, disk, theta):
+        """Whether points at angle ``theta`` (in [0, 2 pi)) on positive-radius disks are free."""
+        key = disk * _KEY + theta
+        ns = np.searchsorted(self.run_start, key, side="left")
+        ne = np.searchsorted(self.run_end, key, side="right")
+        return ns <= ne
+
+    def ends_valid(self, disk, theta):
+        """Whether tangent points (disk, angle) are free: point-disks by position, others by angle."""
+        ok = np.empty(len(disk), dtype=bool)
+        pt = self.is_point[disk]
+        ok[pt] = self.point_ok[disk[pt]]
+        ok[~pt] = self.angle_valid(disk[~pt], theta[~pt])
+        return ok
+
+    def arcs_free(self, disk, ta, tb, wrap):
+        """Whether the ccw arc from ``ta`` to ``tb`` is free (``wrap``: from ``ta`` through 2 pi to ``tb``)."""
+        base = disk * _KEY
+        lo = np.searchsorted(self.run_start, base + ta, side="right")
+        hi = np.searchsorted(self.run_start, base + tb, side="left")
+        inner = hi - lo
+        # wrapped: starts in (ta, end of disk] plus starts in [start of disk, tb)
+        w1 = np.searchsorted(self.run_start, base + 7.5, side="left") - lo
+        w2 = hi - np.searchsorted(self.run_start, base - 1.5, side="left")
+        count = np.where(wrap, w1 + w2, inner)
+        return count == 0
+
+    # -- segment tests ----------------------------------------------------------------------
+    def segments_free(self, A, B):
+        """Whether each segment ``[A, B]`` keeps out of every grown obstacle (ends assumed free)."""
+        n = len(A)
+        alive = np.ones(n, dtype=bool)
+        if n == 0:
+            return alive
+        e = self.eps
+        if self.ncirc:
+            g = self.grid
+            D = B - A
+            L = np.sqrt(np.einsum("ij,ij->i", D, D))
+            # one row per segment and per disk, so that each pair test gathers two contiguous rows
+            seg_rows = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])
+            thr = self.R[: self.ncirc] - e
+            disk_rows = np.column_stack([self.C[: self.ncirc], np.where(thr > 0, thr, 0.0) ** 2])
+            ns = np.floor(L / g.h).astype(np.int64) + 1  # sub-segments shorter than a cell
+            corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
+            cur = np.arange(n)
+            k = 0
+            # march from both ends at once: sub-segment k from A and sub-segment ns-1-k from B, so
+            # that a blocked segment is usually found after a few short steps
+            while True:
+                cur = cur[2 * k < ns[cur]]
+                if not len(cur):
+                    break
+                nsc = ns[cur]
+                kb = nsc - 1 - k
+                two = kb > k  # the B-end sub-segment differs from the A-end one
+                owner = np.concatenate([np.arange(len(cur)), np.nonzero(two)[0]])
+                kk = np.concatenate([np.full(len(cur), k), kb[two]])
+                nn = nsc[owner]
+                a, d = A[cur][owner], D[cur][owner]
+                p0 = a + (kk / nn)[:, None] * d
+                p1 = a + ((kk + 1) / nn)[:, None] * d
+                ix0, iy0 = g.cell_xy(np.minimum(p0, p1))
+                ix1, iy1 = g.cell_xy(np.maximum(p0, p1))
+                cx = ix0[:, None] + corner[:, 0]
+                cy = iy0[:, None] + corner[:, 1]
+                ok = (cx <= ix1[:, None]) & (cy <= iy1[:, None])
+                rows, cols = np.nonzero(ok)
+                own, disk = g.gather(cx[rows, cols] * g.ny + cy[rows, cols], owner[rows])
+                if len(own):
+                    seg = cur[own]
+                    sr = seg_rows[seg]
+                    dr = disk_rows[disk]
+                    wx = dr[:, 0] - sr[:, 0]
+                    wy = dr[:, 1] - sr[:, 1]
+                    t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
+                    qx = wx - t * sr[:, 2]
+                    qy = wy - t * sr[:, 3]
+                    alive[seg[qx * qx + qy * qy < dr[:, 2]]] = False
+                cur = cur[alive[cur]]
+                k += 1
+        for v, box, poly in self.polys:
+            lo = np.minimum(A, B)
+            hi = np.maximum(A, B)
+            cand = alive & np.all(hi >= box[:2], axis=1) & np.all(lo <= box[2:], axis=1)
+            ii = np.nonzero(cand)[0]
+            if len(ii):
+                blocked = self._polygon_blocks(v, poly, A[ii], B[ii])
+                alive[ii[blocked]] = False
+        return alive
+
+    def segments_free_batch(self, A, B, ends_done=False, ends_only=False):
+        """:meth:`segments_free` for small batches: the same disks, pair tests and polygon tests.
+
+        Instead of marching one sub-segment per step (one round of array operations per step), the
+        two end sub-segments of every segment are tested first and then all the other sub-segments
+        of the survivors at once. The disks tested are those of the cells of the same sub-segments, so
+        the answer is the same as :meth:`segments_free`'s. ``ends_only``: only the end sub-segments
+        (a quick filter: a segment found blocked is blocked, one found free may not be);
+        ``ends_done``: they were tested already (by an ``ends_only`` call) and found free.
+        """
+        n = len(A)
+        alive = np.ones(n, dtype=bool)
+        if n == 0:
+            return alive
+        if self.ncirc:
+            g = self.grid
+            D = B - A
+            L = np.sqrt(np.einsum("ij,ij->i", D, D))
+            seg_rows = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])
+            disk_rows = self._disk_rows()
+            ns = np.floor(L / g.h).astype(np.int64) + 1
+            # phase 1: the sub-segments at both ends
+            if not ends_done:
+                last = ns - 1
+                two = last > 0
+                owner = np.concatenate([np.arange(n), np.nonzero(two)[0]])
+                kk = np.concatenate([np.zeros(n, dtype=np.int64), last[two]])
+                self._subsegments_hit(A, D, ns, seg_rows, disk_rows, owner, kk, alive)
+                if ends_only:
+                    return alive
+            # phase 2: every inner sub-segment of the survivors
+            inner = np.nonzero(alive & (ns > 2))[0]
+            if len(inner):
+                cnt = ns[inner] - 2
+                owner = np.repeat(inner, cnt)
+                kk = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
+                self._subsegments_hit(A, D, ns, seg_rows, disk_rows, owner, kk, alive)
+        for v, box, poly in self.polys:
+            lo = np.minimum(A, B)
+            hi = np.maximum(A, B)
+            cand = alive & np.all(hi >= box[:2], axis=1) & np.all(lo <= box[2:], axis=1)
+            ii = np.nonzero(cand)[0]
+            if len(ii):
+                blocked = self._polygon_blocks(v, poly, A[ii], B[ii])
+                alive[ii[blocked]] = False
+        return alive
+
+    def _disk_rows(self):
+        rows = getattr(self, "_disk_rows_cache", None)
+        if rows is None:
+            thr = self.R[: self.ncirc] - self.eps
+            rows = self._disk_rows_cache = np.column_stack([self.C[: self.ncirc], np.where(thr > 0, thr, 0.0) ** 2])
+        return rows
+
+    def _subsegments_hit(self, A, D, ns, seg_rows, disk_rows, owner, kk, alive):
+        """Mark dead the segments ``owner`` whose sub-segment ``kk`` (of ``ns``) meets a grown circle."""
+        g = self.grid
+        corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
+        nn = ns[owner]
+        a, d = A[owner], D[owner]
+        p0 = a + (kk / nn)[:, None] * d
+        p1 = a + ((kk + 1) / nn)[:, None] * d
+        ix0, iy0 = g.cell_xy(np.minimum(p0, p1))
+        ix1, iy1 = g.cell_xy(np.maximum(p0, p1))
+        cx = ix0[:, None] + corner[:, 0]
+        cy = iy0[:, None] + corner[:, 1]
+        ok = (cx <= ix1[:, None]) & (cy <= iy1[:, None])
+        rows, cols = np.nonzero(ok)
+        own, disk = g.gather(cx[rows, cols] * g.ny + cy[rows, cols], owner[rows])
+        if len(own):
+            sr = seg_rows[own]
+            dr = disk_rows[disk]
+            wx = dr[:, 0] - sr[:, 0]
+            wy = dr[:, 1] - sr[:, 1]
+            t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
+            qx = wx - t * sr[:, 2]
+            qy = wy - t * sr[:, 3]
+            alive[own[qx * qx + qy * qy < dr[:, 2]]] = False
+
+    def _polygon_blocks(self, v, poly, A, B):
+        """Whether segments ``[A, B]`` enter polygon ``v`` grown by ``cp`` (by more than eps)."""
+        e = self.eps
+        va, vb = v[None], np.roll(v, -1, axis=0)[None]
+        a, b = A[:, None, :], B[:, None, :]
+        if self.cp > 0:
+            dist = np.minimum(
+                np.minimum(point_segment_distance(a, va, vb), point_segment_distance(b, va, vb)),
+                np.minimum(point_segment_distance(va, a, b), point_segment_distance(vb, a, b)),
+            )
+            dist = np.where(segments_intersect(a, b, va, vb), 0.0, dist).min(axis=1)
+            # no edge within reach: the segment is wholly inside or wholly outside the polygon
+            return (dist < self.cp - e) | poly.contains(A)
+        # clearance zero: proper crossings of an edge (beyond eps on both sides) ...
+        ab = b - a
+        Lab = np.maximum(np.linalg.norm(ab, axis=-1), 1e-300)
+        vw = vb - va
+        Lvw = np.linalg.norm(vw, axis=-1)
+        d1 = _cross(ab, va - a) / Lab
+        d2 = _cross(ab, vb - a) / Lab
+        d3 = _cross(vw, a - va) / Lvw
+        d4 = _cross(vw, b - va) / Lvw
+        proper = (((d1 < -e) & (d2 > e)) | ((d1 > e) & (d2 < -e))) & (((d3 < -e) & (d4 > e)) | ((d3 > e) & (d4 < -e)))
+        blocked = proper.any(axis=1)
+        # ... or a piece between touching points lying inside the polygon
+        t = np.einsum("sij,sij->si", va - a, ab) / np.maximum(Lab ** 2, 1e-300)
+        touch = (point_segment_distance(va, a, b) <= e) & (t > 0) & (t < 1)
+        rest = ~blocked
+        simple = rest & ~touch.any(axis=1)
+        if np.any(simple):
+            mid = 0.5 * (A[simple] + B[simple])
+            inside = poly.contains(mid) & (poly.boundary_distance(mid) > e)
+            blocked[np.nonzero(simple)[0][inside]] = True
+        multi = np.nonzero(rest & touch.any(axis=1))[0]
+        if len(multi):
+            tt = np.where(touch[multi], t[multi], np.nan)
+            tt = np.concatenate([np.zeros((len(multi), 1)), tt, np.ones((len(multi), 1))], axis=1)
+            tt = np.sort(tt, axis=1)  # nan last
+            tm = 0.5 * (tt[:, 1:] + tt[:, :-1])
+            ok = np.isfinite(tm) & (tt[:, 1:] - tt[:, :-1] > 0)
+            rows, cols = np.nonzero(ok)
+            pts = A[multi][rows] + tm[rows, cols][:, None] * (B[multi][rows] - A[multi][rows])
+            inside = poly.contains(pts) & (poly.boundary_distance(pts) > e)
+            blocked[multi[np.unique(rows[inside])]] = True
+        return blocked
+
+
+
+# ------------------------------------------------------------------------------------------------
+# preparation shared by both solvers
+# ------------------------------------------------------------------------------------------------
+def prepare(scenario, tol):
+    """Validate and prepare ``scenario``: ``(problem, start, goal)``, or an :class:`OracleResult`
+    when the start or the goal is blocked.
+
+    Besides the grown obstacles the problem then holds each disk's blocked runs
+    (:meth:`_Problem.build_arc_runs`), ``point_ok`` (whether each point-disk is free) and ``usable``
+    (whether each disk has a free tangent point at all).
+    """
+    from ..errors import ScenarioError
+    from ..world import Circle, Polygon
+    from .result import OracleResult
+
+    for k, o in enumerate(scenario.world.obstacles):
+        if not isinstance(o, (Circle, Polygon)):
+            raise ScenarioError(f"obstacles[{k}]", "a circle or polygon (the oracle supports no other obstacle)",
+                                type(o).__name__)
+    prob = _Problem(scenario, tol)
+    S = np.asarray(scenario.start, dtype=float)
+    G = np.asarray(scenario.goal, dtype=float)
+    sb, gb = prob.points_blocked(np.stack([S, G]))
+    if sb:
+        return OracleResult("start_blocked", f"start {tuple(S)} is within clearance {prob.c:g} of an obstacle "
+                            "or outside the bounds")
+    if gb:
+        return OracleResult("goal_blocked", f"goal {tuple(G)} is within clearance {prob.c:g} of an obstacle "
+                            "or outside the bounds")
+    C, m = prob.C, prob.m
+    prob.build_arc_runs()
+    # validity of every disk's tangent points: positive-radius disks by angle, point-disks by position
+    point_ok = np.ones(m, dtype=bool)
+    if np.any(prob.is_point):
+        point_ok[prob.is_point] = ~prob.points_blocked(C[prob.is_point])
+    prob.point_ok = point_ok
+    # disks with no free point at all are skipped: a positive-radius disk is wholly covered when a
+    # single blocked run goes from its first piece (start key -1) to its last (end key 2 pi + 1)
+    usable = point_ok.copy()
+    pk = np.nonzero(~prob.is_point)[0]
+    if len(pk) and len(prob.run_start):
+        j = np.minimum(np.searchsorted(prob.run_start, pk * _KEY - 1.0 - 1e-9), len(prob.run_start) - 1)
+        covered = (np.abs(prob.run_start[j] - (pk * _KEY - 1.0)) < 1e-9) & (
+            np.abs(prob.run_end[j] - (pk * _KEY + _TWO_PI + 1.0)) < 1e-9)
+        usable[pk] = ~covered
+    prob.usable = usable
+    return prob, S, G
