@@ -73,6 +73,47 @@ def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: Hy
     return res
 
 
+def _dubins_routes(scenario: Scenario, rho: float, most: int = 3):
+    """Routes for headings with a turning radius (``_routes``' tuple): the exact (or lattice) route
+    between anchors a straight leg of ``0, rho, 2 rho`` along each heading away from the start and
+    goal, its ends joined to the poses by Dubins manoeuvres; up to ``most`` distinct free ones, for
+    the IPOPT refinement to try in turn (a docking or parking pose wants a straight final leg, an
+    open field none)."""
+    base = scenario.replace(start_heading=None, goal_heading=None)
+    core, orc, verdict = _core_route(base)
+    if verdict == "unreachable":
+        return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), ""
+    routes: list[tuple[str, np.ndarray]] = []
+    for leg in (0.0, 1.0, 2.0):
+        if leg == 0.0:
+            inner, pre, post = base, [], []
+        else:
+            a, b, why = heading_legs(scenario, leg * rho)
+            if why:
+                continue
+            changes = {"start_heading": None, "goal_heading": None}
+            pre, post = [], []
+            if a is not None:
+                changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
+            if b is not None:
+                changes["goal"], post = tuple(b), [np.asarray(scenario.goal, dtype=float)]
+            inner = base.replace(**changes)
+            inner = inner.replace(start_heading=scenario.start_heading if a is not None else None,
+                                  goal_heading=scenario.goal_heading if b is not None else None)
+        mid, _, status = (core, orc, verdict) if leg == 0.0 else _core_route(inner.replace(start_heading=None,
+                                                                                          goal_heading=None))
+        if mid is None:
+            continue
+        joined = dubins_route(inner, mid, rho)
+        if joined is not None:
+            routes.append((f"dubins-leg{int(leg)}", np.vstack(pre + [joined] + post)))
+        if len(routes) >= most:
+            break
+    why_not = "" if routes else ("no free Dubins manoeuvre joins the headings to the route "
+                                 "(not a proof: the route's class may be the wrong one)")
+    return routes, verdict, "", orc, (False, False), why_not
+
+
 def _routes(scenario: Scenario, pso_res: PlanResult):
     """Candidate routes, shortest class first: ``(routes, verdict, why_unreachable, oracle, hold, why_not)``.
 
@@ -86,17 +127,7 @@ def _routes(scenario: Scenario, pso_res: PlanResult):
     inner, pre, post, hold = scenario, [], [], (False, False)
     kmax = scenario.max_curvature
     if (hs is not None or hg is not None) and kmax is not None:
-        # a turning radius and a heading: Dubins manoeuvres join the exact (or lattice) route, and
-        # IPOPT refines that with the curvature bound and the headings
-        base = scenario.replace(start_heading=None, goal_heading=None)
-        core, orc, verdict = _core_route(base)
-        if verdict == "unreachable":
-            return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), ""
-        route = dubins_route(scenario, core, 1.0 / kmax) if core is not None else None
-        if route is None:
-            return [], verdict, "", orc, (False, False), ("no free Dubins manoeuvre joins the headings to the route "
-                                                          "(not a proof: the route's class may be the wrong one)")
-        return [("dubins", route)], verdict, "", orc, (False, False), ""
+        return _dubins_routes(scenario, 1.0 / kmax)
     if hs is not None or hg is not None:
         step = 0.02 * scenario.world.size
         a, b, why = heading_legs(scenario, step)
@@ -214,8 +245,11 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     for name, route in routes:
         if deadline is not None and time.perf_counter() >= deadline:
             break
-        if name == "dubins":
-            candidates.append(_nlp_candidate(scenario, name, route, options, deadline))
+        if name.startswith("dubins"):
+            cand = _nlp_candidate(scenario, name, route, options, deadline)
+            candidates.append(cand)
+            if cand.feasible:
+                break  # refining the next anchors costs seconds; the first certified one is kept
             continue
         res, _ = _corridor_candidate(scenario, name, route, options, deadline, hold)
         if not res.feasible and scenario.max_curvature is not None and res.certificate is not None \

@@ -90,13 +90,14 @@ def _free(scenario: Scenario, poly: np.ndarray) -> bool:
     return not world.obstacles or float(world.segment_clearance(poly[:-1], poly[1:]).min()) >= scenario.clearance - tol
 
 
-def dubins_route(scenario: Scenario, route: np.ndarray, rho: float) -> np.ndarray | None:
+def dubins_route(scenario: Scenario, route: np.ndarray, rho: float,
+                 joins: tuple[float, ...] = (3.0, 6.0, 1.5, 10.0)) -> np.ndarray | None:
     """``route`` with its ends replaced by Dubins manoeuvres of radius ``rho`` from the start pose and
     into the goal pose (where headings are set): a free polyline whose ends turn no tighter than
     the robot can, or ``None`` when no tried manoeuvre is free.
 
     The manoeuvres join the route at arc length ``w`` from its ends, tangentially, for ``w`` in
-    ``3 rho, 6 rho, 1.5 rho`` (the first free one wins); arcs are sampled every ``rho / 8``.
+    ``joins`` times ``rho`` (the first free one wins); arcs are sampled every ``rho / 8``.
     """
     from ..geometry.dubins import dubins_path
 
@@ -104,7 +105,7 @@ def dubins_route(scenario: Scenario, route: np.ndarray, rho: float) -> np.ndarra
     route = np.asarray(route, dtype=float)
     total = float(np.sum(np.linalg.norm(np.diff(route, axis=0), axis=1)))
     step = rho / 8.0
-    for w in (3.0 * rho, 6.0 * rho, 1.5 * rho):
+    for w in (f * rho for f in joins):
         if (hs is not None) + (hg is not None) == 2 and 2 * w >= total or w >= total:
             direct = dubins_path((*scenario.start, hs if hs is not None else 0.0),
                                  (*scenario.goal, hg if hg is not None else 0.0), rho).sample(step)[:, :2]
