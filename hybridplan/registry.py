@@ -1,18 +1,48 @@
 """The method registry: every planning method is looked up here by name.
 
-A method module registers its entry point with :func:`register_method`; :func:`hybridplan.plan`
-finds it with :func:`get_method`, so new methods need no change to callers.
+A method module registers its entry point with :func:`register_method` when it is imported;
+:func:`hybridplan.plan` finds it with :func:`get_method`, so new methods need no change to callers.
+
+The registry is declarative: :data:`METHODS` names, for every method, its entry point as
+``"module:function"`` and its options type as ``"module:Class"``. :func:`get_method` imports only
+the module of the method asked for (``plan(method="pso")`` loads neither the OMPL baselines nor
+the hybrid method's modules; the default method does not load the OMPL baselines), and the options
+type is resolved only when needed (:func:`options_type`). :func:`method_names` and names missing from the
+table load every method module (:mod:`hybridplan.methods`), so a module that registers methods
+without a table row still works.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from .errors import OptionsError, UnknownMethodError
 
-__all__ = ["Method", "register_method", "get_method", "method_names", "coerce_options"]
+__all__ = ["Method", "METHODS", "register_method", "get_method", "method_names", "options_type",
+           "coerce_options"]
+
+_OMPL = "hybridplan.baselines.ompl"
+
+#: method name -> (entry point "module:function", options type "module:Class"); importing the
+#: entry point's module registers the method (its ``register_method`` call)
+METHODS: dict[str, tuple[str, str]] = {
+    "hybrid": ("hybridplan.hybrid_method:run_hybrid", "hybridplan.hybrid:HybridOptions"),
+    "pso": ("hybridplan.global_search:run_pso", "hybridplan.global_search:SeedPlannerOptions"),
+    "pso-bezier": ("hybridplan.global_search:run_pso_bezier", "hybridplan.global_search:BezierPSOOptions"),
+    "pso-spline": ("hybridplan.global_search:run_pso_spline", "hybridplan.global_search:SplinePSOOptions"),
+    "dms-pso": ("hybridplan.global_search:run_dms_pso", "hybridplan.global_search:DMSPSOOptions"),
+    "graph": ("hybridplan.reference:run_graph", "hybridplan.reference:GraphOptions"),
+    "refine": ("hybridplan.hybrid:run_refine", "hybridplan.hybrid:RefineMethodOptions"),
+    "graph+refine": ("hybridplan.hybrid:run_graph_refine", "hybridplan.hybrid:GraphRefineOptions"),
+    **{name: (f"{_OMPL}.methods:run_{name}", f"{_OMPL}.options:OMPLOptions") for name in (
+        "rrtstar", "informed_rrtstar", "bitstar", "prmstar", "rrtconnect",
+        "rrtstar-dubins", "informed_rrtstar-dubins", "bitstar-dubins", "rrtconnect-dubins",
+        "rrtstar-reedsshepp", "rrtconnect-reedsshepp",
+    )},
+}
 
 
 @dataclass(frozen=True)
@@ -52,9 +82,21 @@ def register_method(name: str, options_type: type, *, randomised: bool, descript
     return decorate
 
 
+_all_loaded = False
+
+
 def _ensure_loaded() -> None:
-    # importing the method modules registers them; heavy dependencies load lazily inside them
-    from . import methods  # noqa: F401
+    """Import every method module (heavy dependencies still load lazily inside them)."""
+    global _all_loaded
+    if not _all_loaded:
+        from . import methods  # noqa: F401
+
+        _all_loaded = True
+
+
+def _resolve(target: str):
+    module, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module), attr)
 
 
 def method_names() -> list[str]:
@@ -64,11 +106,24 @@ def method_names() -> list[str]:
 
 
 def get_method(name: str) -> Method:
-    """The registered method called ``name``; raises :class:`UnknownMethodError` otherwise."""
-    _ensure_loaded()
+    """The registered method called ``name``; raises :class:`UnknownMethodError` otherwise.
+
+    Imports the method's own module only (see :data:`METHODS`).
+    """
+    if isinstance(name, str) and name not in _REGISTRY and name in METHODS:
+        importlib.import_module(METHODS[name][0].partition(":")[0])
     if not isinstance(name, str) or name not in _REGISTRY:
-        raise UnknownMethodError("method", f"one of {sorted(_REGISTRY)}", name)
+        _ensure_loaded()
+        if not isinstance(name, str) or name not in _REGISTRY:
+            raise UnknownMethodError("method", f"one of {sorted(_REGISTRY)}", name)
     return _REGISTRY[name]
+
+
+def options_type(name: str) -> type:
+    """The options dataclass of method ``name``, importing only the module that defines it."""
+    if isinstance(name, str) and name in METHODS:
+        return _resolve(METHODS[name][1])
+    return get_method(name).options_type
 
 
 def coerce_options(options_type: type, options: Any, field_prefix: str = "options"):

@@ -237,3 +237,24 @@ def test_scenarios_list_omits_free_headings(capsys):
         s = load_builtin(name)
         assert ("start_heading" in line) == (s.start_heading is not None)
         assert ("goal_heading" in line) == (s.goal_heading is not None)
+
+
+# --------------------------------------------------------------------------------------------
+# start-up: the command loads only what the command uses
+
+
+def test_plan_without_plot_loads_no_plotting_or_heavy_stack(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom hybridplan.cli import main\n"
+            f"code = main(['plan', 'seed-env1', '--method', 'pso', '--seed', '0', '--out', {str(tmp_path / 'r.json')!r}])\n"
+            "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'matplotlib', 'ompl', 'dask', 'distributed', 'casadi'})\n"
+            "mine = sorted(m for m in ('hybridplan.plotting', 'hybridplan.bench.runner', 'hybridplan.bench.report',\n"
+            "                          'hybridplan.baselines.ompl') if m in sys.modules)\n"
+            "print('LOADED', heavy + mine)\nsys.exit(code)")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode in (0, 1), proc.stderr
+    assert "LOADED []" in proc.stdout, proc.stdout

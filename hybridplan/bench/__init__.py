@@ -25,15 +25,47 @@ Modules
     OMPL's benchmark log format and its SQLite database (Planner Arena).
 :mod:`~hybridplan.bench.cli`
     The ``bench`` subcommand.
+
+The names below are imported on first use, so ``hybridplan.bench.cli`` (the ``bench`` subcommand's
+arguments, which the ``hybridplan`` CLI adds to its parser) loads no runner, report or Dask code.
 """
 
-from .cli import add_bench_arguments, bench_main
-from .report import write_reports
-from .rows import RunSpec, execute
-from .runner import build_specs, load_checkpoint, parse_seeds, run_suite
-from .sources import resolve_scenarios
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+#: public name -> the submodule defining it
+_LAZY = {
+    "add_bench_arguments": "cli", "bench_main": "cli",
+    "write_reports": "report",
+    "RunSpec": "rows", "execute": "rows",
+    "build_specs": "runner", "load_checkpoint": "runner", "parse_seeds": "runner", "run_suite": "runner",
+    "resolve_scenarios": "sources",
+}
 
 __all__ = [
     "run_suite", "build_specs", "RunSpec", "execute", "resolve_scenarios", "parse_seeds",
     "load_checkpoint", "write_reports", "add_bench_arguments", "bench_main",
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+if TYPE_CHECKING:
+    from .cli import add_bench_arguments, bench_main
+    from .report import write_reports
+    from .rows import RunSpec, execute
+    from .runner import build_specs, load_checkpoint, parse_seeds, run_suite
+    from .sources import resolve_scenarios
