@@ -1,15 +1,15 @@
-"""Benchmark of method ``hybrid`` (PSO -> IPOPT refinement -> certificate).
+"""Benchmark of method ``hybrid`` (PSO -> routes -> corridor refinement -> certificate).
 
 Worlds: the built-ins, 20 seeded random worlds of 10-40 circles (radii 2-5 m) in a 100 x 100 m box,
-and one 300-circle 100 x 100 world (radii 0.5-2 m). For every world the NLP cache is warmed by one
-plan first (its build time is reported as "first build"), then ``--repeats`` timed plans with
-different seeds are made. Reported: median plan time (``timings["total"]``: PSO + refinement +
-certification, without the oracle), the NLP build time of the first plan, the gap to the exact
-oracle (no curvature bound), the certified share and the median IPOPT iterations.
+and one 300-circle 100 x 100 world (radii 0.5-2 m). For every world one plan warms the caches,
+then ``--repeats`` timed plans with different seeds are made. Reported: median plan time
+(``timings["total"]``: PSO + routes + corridor + certification, without the gap's oracle call),
+the stages, the gap to the exact oracle, the certified share and the median number of corridor QPs.
+``benchmarks/bench_families.py`` covers the hard families, ``bench_speed.py`` the speed targets.
 
 Usage::
 
-    PYTHONPATH=. python benchmarks/bench_hybrid.py [--repeats 3] [--multistart 1] [--details]
+    PYTHONPATH=. python benchmarks/bench_hybrid.py [--repeats 3] [--details]
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ import time
 
 import numpy as np
 
-from hybridplan import refine as R
 from hybridplan.builtins import load_builtin, random_scenario
 from hybridplan.planner import optimal_length, plan
 
@@ -35,55 +34,48 @@ def worlds():
     return out
 
 
-def run(repeats: int, multistart: int, details: bool) -> str:
+def run(repeats: int, details: bool) -> str:
     rows = []
     for group, scen in worlds():
         opt = optimal_length(scen)
-        builds0 = R.solver_cache_info()["builds"]
-        t = time.perf_counter()
-        first = plan(scen, "hybrid", seed=0, options={"multistart": multistart}, optimality_gap=False)
-        first_total = time.perf_counter() - t
-        first_build = first.timings.get("nlp_build", 0.0)
-        new_builds = R.solver_cache_info()["builds"] - builds0
+        plan(scen, "hybrid", seed=0, optimality_gap=False)  # warm
         for rep in range(repeats):
-            res = plan(scen, "hybrid", seed=1 + rep, options={"multistart": multistart}, optimality_gap=False)
+            res = plan(scen, "hybrid", seed=1 + rep, optimality_gap=False)
             gap = 100.0 * (res.length / opt - 1.0) if (opt and res.feasible) else None
             rows.append({
                 "group": group, "name": scen.name, "time": res.timings["total"],
-                "pso": res.timings.get("pso", 0.0), "solve": res.timings.get("solve", 0.0),
-                "certify": res.timings.get("certify", 0.0), "build": res.timings.get("nlp_build", 0.0),
-                "first_build": first_build, "first_total": first_total, "new_builds": new_builds,
+                "pso": res.timings.get("pso", 0.0), "graph": res.timings.get("graph", 0.0),
+                "corridor": res.timings.get("corridor", 0.0), "certify": res.timings.get("certify", 0.0),
                 "gap": gap, "feasible": res.feasible, "pso_feasible": res.stages["pso"].feasible,
-                "iters": res.metrics.get("ipopt_iterations", 0), "status": res.metrics.get("ipopt_status"),
+                "iters": res.metrics.get("qp_iterations") or 0, "route": res.metrics.get("route"),
                 "n_ctrl": res.metrics.get("n_control_points"), "message": res.message,
             })
             if details:
                 r = rows[-1]
-                print(f"{scen.name:16s} {r['time']*1e3:7.1f} ms (pso {r['pso']*1e3:5.1f}, solve {r['solve']*1e3:6.1f}, "
-                      f"cert {r['certify']*1e3:5.1f}) it={r['iters']:3d} n={r['n_ctrl']} feasible={r['feasible']} "
-                      f"pso_feasible={r['pso_feasible']} gap={'-' if gap is None else f'{gap:.3f}%'} {r['status']}",
+                print(f"{scen.name:16s} {r['time']*1e3:7.1f} ms (pso {r['pso']*1e3:5.1f}, corridor "
+                      f"{r['corridor']*1e3:6.1f}, cert {r['certify']*1e3:5.1f}) QPs={r['iters']:3d} n={r['n_ctrl']} "
+                      f"feasible={r['feasible']} route={r['route']} gap={'-' if gap is None else f'{gap:.3f}%'}",
                       file=sys.stderr, flush=True)
 
     def fmt_ms(x):
         return f"{1e3 * x:.0f}"
 
     lines = [
-        f"hybrid benchmark: {repeats} timed plan(s) per world after one warm-up plan, multistart={multistart}",
+        f"hybrid benchmark: {repeats} timed plan(s) per world after one warm-up plan",
         "",
-        "| worlds | plans | median time (ms) | median PSO / solve / certify (ms) | first NLP build (ms, median) "
-        "| gap median / worst (%) | certified | PSO certified | IPOPT iterations (median) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| worlds | plans | median time (ms) | median PSO / route / corridor / certify (ms) "
+        "| gap median / worst (%) | certified | PSO certified | corridor QPs (median) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     groups = ["built-ins", "random 10-40", "300 circles", "all"]
     for g in groups:
         sel = [r for r in rows if g == "all" or r["group"] == g]
         gaps = [r["gap"] for r in sel if r["gap"] is not None]
-        builds = [r["first_build"] for r in sel if r["new_builds"] > 0] or [0.0]
         med = lambda key: fmt_ms(statistics.median(r[key] for r in sel))  # noqa: E731
         gap_txt = f"{statistics.median(gaps):.3f} / {max(gaps):.3f}" if gaps else "- / -"
         lines.append(
-            f"| {g} | {len(sel)} | {med('time')} | {med('pso')} / {med('solve')} / {med('certify')} "
-            f"| {fmt_ms(statistics.median(builds))} | {gap_txt} "
+            f"| {g} | {len(sel)} | {med('time')} | {med('pso')} / {med('graph')} / {med('corridor')} / {med('certify')} "
+            f"| {gap_txt} "
             f"| {100 * np.mean([r['feasible'] for r in sel]):.0f} % "
             f"| {100 * np.mean([r['pso_feasible'] for r in sel]):.0f} % "
             f"| {statistics.median(r['iters'] for r in sel):.0f} |"
@@ -94,18 +86,15 @@ def run(repeats: int, multistart: int, details: bool) -> str:
     failed = [r for r in rows if not r["feasible"]]
     if failed:
         lines += ["", "not certified:"] + [f"- {r['name']}: {r['message']}" for r in failed]
-    cache = R.solver_cache_info()
-    lines += ["", f"NLP cache: {cache['size']} solvers, {cache['builds']} builds, {cache['hits']} hits"]
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--multistart", type=int, default=1)
     ap.add_argument("--details", action="store_true", help="one line per plan on stderr")
     a = ap.parse_args(argv)
-    print(run(a.repeats, a.multistart, a.details))
+    print(run(a.repeats, a.details))
     return 0
 
 

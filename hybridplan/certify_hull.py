@@ -125,8 +125,8 @@ def _split(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(left, axis=1), np.stack(right[::-1], axis=1)
 
 
-def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth: int = 8,
-               tighten: int = 10) -> HullProof:
+def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth: int = 6,
+               tighten: int = 5) -> HullProof:
     """Prove the pieces ``bezier (n_spans, p + 1, 2)`` keep ``clearance`` and the bounds.
 
     Parameters
