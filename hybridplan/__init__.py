@@ -25,7 +25,7 @@ _LAZY = {
     "builtin_names": "builtins", "load_builtin": "builtins", "random_scenario": "builtins",
     "Certificate": "certify", "certify_curve": "certify", "certify_polyline": "certify",
     "BSplineCurve": "curves", "curve_family": "curves",
-    "OccupancyGrid": "grid", "load_map": "grid", "save_ros_map": "grid",
+    "OccupancyGrid": "geometry.occupancy", "load_map": "maps_io", "save_ros_map": "maps_io",
     "HybridPlanError": "errors", "OptionsError": "errors", "ScenarioError": "errors",
     "UnknownMethodError": "errors",
     "as_scenario": "io", "load_result": "io", "load_scenario": "io", "save_result": "io",
@@ -72,7 +72,8 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .certify import Certificate, certify_curve, certify_polyline
     from .curves import BSplineCurve, curve_family
     from .errors import HybridPlanError, OptionsError, ScenarioError, UnknownMethodError
-    from .grid import OccupancyGrid, load_map, save_ros_map
+    from .geometry.occupancy import OccupancyGrid
+    from .maps_io import load_map, save_ros_map
     from .io import as_scenario, load_result, load_scenario, save_result, save_scenario
     from .planner import DEFAULT_METHOD, optimal_length, plan
     from .pso import PSOOptions

@@ -48,7 +48,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .grid import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR, OccupancyGrid
+from .geometry.distance_field import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR
+from .geometry.occupancy import OccupancyGrid
 from .scenario import Scenario
 from .world import World
 

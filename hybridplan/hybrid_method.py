@@ -16,7 +16,7 @@
    curvature bound is set) and the message says so.
 
 Every candidate is certified once, by :func:`hybridplan.assemble.finish`; the winner's result is
-returned as it is. Worlds with occupancy grids go through :func:`hybridplan.hybrid.run_nlp_hybrid`
+returned as it is. Worlds with occupancy grids go through :func:`hybridplan.hybrid_nlp.run_nlp_hybrid`
 (lattice route, IPOPT refinement with the grid's smooth distance field).
 """
 
@@ -31,7 +31,8 @@ import numpy as np
 from .assemble import finish
 from .global_search import outcome_result, search
 from .grid_search import grid_search
-from .hybrid import _UNREACHABLE, PSO_TIME_SHARE, HybridOptions, run_nlp_hybrid
+from .hybrid_nlp import _UNREACHABLE, run_nlp_hybrid
+from .hybrid_options import PSO_TIME_SHARE, HybridOptions
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
 from .scenario import Scenario
@@ -58,7 +59,7 @@ def _core_route(scenario: Scenario):
 def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
                    deadline: float | None) -> PlanResult:
     """IPOPT (curvature bound, headings) warm-started from a route."""
-    from .refine import refine
+    from .search.refine import refine
 
     hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
     ropts = dataclasses.replace(options.refine, start_heading=hs, goal_heading=hg)
@@ -185,7 +186,7 @@ def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, option
 
 def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOptions, deadline: float | None) -> PlanResult:
     """IPOPT with the curvature bound, warm-started from a corridor curve; the certified result or ``res``."""
-    from .refine import refine
+    from .search.refine import refine
 
     ropts = options.refine
     hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
@@ -262,7 +263,8 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
             break
     certified = [r for r in candidates if r.feasible]
     for k in ("corridor", "certify", "nlp_build", "solve"):
-        timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
+        if k in timings or any(k in r.timings for r in candidates):
+            timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
     history = {"best_cost": list(s.history.get("best_cost", []))}
     if certified and pso_res.feasible and pso_res.length < min(r.length for r in certified):
         return finish(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,

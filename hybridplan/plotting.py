@@ -11,7 +11,7 @@ import numpy as np
 
 from .result import PlanResult
 from .scenario import Scenario
-from .grid import OccupancyGrid
+from .geometry.occupancy import OccupancyGrid
 from .world import Circle, Polygon
 
 __all__ = ["plot_scenario", "plot_result", "plot_convergence", "new_axes"]

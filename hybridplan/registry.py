@@ -29,14 +29,14 @@ _OMPL = "hybridplan.baselines.ompl"
 #: method name -> (entry point "module:function", options type "module:Class"); importing the
 #: entry point's module registers the method (its ``register_method`` call)
 METHODS: dict[str, tuple[str, str]] = {
-    "hybrid": ("hybridplan.hybrid_method:run_hybrid", "hybridplan.hybrid:HybridOptions"),
+    "hybrid": ("hybridplan.hybrid_method:run_hybrid", "hybridplan.hybrid_options:HybridOptions"),
     "pso": ("hybridplan.global_search:run_pso", "hybridplan.global_search:SeedPlannerOptions"),
     "pso-bezier": ("hybridplan.global_search:run_pso_bezier", "hybridplan.global_search:BezierPSOOptions"),
     "pso-spline": ("hybridplan.global_search:run_pso_spline", "hybridplan.global_search:SplinePSOOptions"),
     "dms-pso": ("hybridplan.global_search:run_dms_pso", "hybridplan.global_search:DMSPSOOptions"),
     "graph": ("hybridplan.reference:run_graph", "hybridplan.reference:GraphOptions"),
-    "refine": ("hybridplan.hybrid:run_refine", "hybridplan.hybrid:RefineMethodOptions"),
-    "graph+refine": ("hybridplan.hybrid:run_graph_refine", "hybridplan.hybrid:GraphRefineOptions"),
+    "refine": ("hybridplan.hybrid:run_refine", "hybridplan.hybrid_options:RefineMethodOptions"),
+    "graph+refine": ("hybridplan.hybrid:run_graph_refine", "hybridplan.hybrid_options:GraphRefineOptions"),
     **{name: (f"{_OMPL}.methods:run_{name}", f"{_OMPL}.options:OMPLOptions") for name in (
         "rrtstar", "informed_rrtstar", "bitstar", "prmstar", "rrtconnect",
         "rrtstar-dubins", "informed_rrtstar-dubins", "bitstar-dubins", "rrtconnect-dubins",

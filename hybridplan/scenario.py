@@ -102,7 +102,7 @@ def _grid_obstacle(spec: Mapping, key: str, base_dir: Path | None) -> OccupancyG
     ``base_dir``, a relative ``map`` is an error unless the spec carries ``resolved_map``, the
     absolute path :meth:`OccupancyGrid.to_dict` adds (so ``Scenario.from_dict(s.to_dict())`` works).
     """
-    from .grid import load_map
+    from .maps_io import load_map
 
     if "map" not in spec:
         raise ScenarioError(f"{key}.map", "a map file path (required for an occupancy_grid)", None, detail="missing key")

@@ -13,7 +13,7 @@ from typing import Union
 
 import numpy as np
 
-from .grid import OccupancyGrid
+from .geometry.occupancy import OccupancyGrid
 
 __all__ = [
     "Circle",

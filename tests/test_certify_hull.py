@@ -17,7 +17,7 @@ from scipy.interpolate import BSpline
 
 from hybridplan.certify_hull import contact_tolerance, prove_hull
 from hybridplan.curves import BSplineCurve, bezier_matrices, clamped_uniform_knots
-from hybridplan.grid import OccupancyGrid
+from hybridplan.geometry.occupancy import OccupancyGrid
 from hybridplan.world import Circle, Polygon, World
 
 

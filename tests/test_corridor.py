@@ -20,7 +20,7 @@ import hybridplan as hp
 from hybridplan.curves import bezier_matrices, clamped_uniform_knots
 from hybridplan.datasets import family_scenario
 from hybridplan.geometry.separation import convex_obstacles, separating_planes
-from hybridplan.grid import OccupancyGrid
+from hybridplan.geometry.occupancy import OccupancyGrid
 from hybridplan.oracle import cached_shortest_path
 from hybridplan.search.corridor import route_control_points, span_sets
 from hybridplan.search.corridor_refine import CorridorOptions, corridor_refine
@@ -512,7 +512,8 @@ def _check_iterates(sc, route, opts, at_least):
         out = corridor_refine(sc, route, dataclasses.replace(opts, max_iterations=k))
         assert out.iterations == k
         dense_check(sc, out.curve, n=20000, what=f"{sc.name} iterate {k}")
-        if prev is not None:
+        if prev is not None and opts.objective == "energy":
+            # (the length objective returns the best iterate so far, which may repeat)
             assert not np.array_equal(prev, out.curve.control_points)
         prev = out.curve.control_points
     np.testing.assert_array_equal(prev, final.curve.control_points)

@@ -1,6 +1,10 @@
 """Occupancy-grid obstacles against independent brute-force geometry written here.
 
-The references below never use the KD-tree / boundary-cell machinery of ``hybridplan.grid``: they
+Covers :mod:`hybridplan.geometry.occupancy` (exact distances), :mod:`hybridplan.geometry.distance_field`
+(the smooth field), :mod:`hybridplan.maps_io` (map files), :mod:`hybridplan.datasets.maps` (example maps)
+and the ``hybridplan.grid`` compatibility module.
+
+The references below never use the KD-tree / boundary-cell machinery of the occupancy grid: they
 measure every occupied square directly (and, inside, every free square and the region outside the
 grid), and segment distances by golden-section minimisation of the convex point-to-square distance.
 """
@@ -16,20 +20,11 @@ import pytest
 
 import hybridplan as hp
 from hybridplan.errors import ScenarioError
-from hybridplan.grid import (
-    SMOOTH_CUBIC_ERROR,
-    SMOOTH_LINEAR_ERROR,
-    OccupancyGrid,
-    example_map_names,
-    load_example,
-    load_map,
-    load_movingai_map,
-    load_movingai_scen,
-    load_ros_map,
-    rasterize,
-    read_pgm,
-    save_ros_map,
-)
+from hybridplan.datasets.maps import example_map_names, load_example
+from hybridplan.geometry.distance_field import SMOOTH_CUBIC_ERROR, SMOOTH_LINEAR_ERROR
+from hybridplan.geometry.occupancy import OccupancyGrid, rasterize
+from hybridplan.maps_io import (load_map, load_movingai_map, load_movingai_scen, load_ros_map, parse_map_yaml, read_pgm,
+                                 save_ros_map)
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
 
@@ -122,7 +117,7 @@ def test_ros_yaml_pgm_round_trip_honours_origin_and_resolution(tmp_path):
     assert back.signed_distance(centre + [0.025 + 0.1, 0.0]) == pytest.approx(0.1)
     assert not back.is_occupied(centre + [0.05, 0.0])
     assert back.extent == pytest.approx((-2.0, 3.5, -2.0 + 9 * 0.05, 3.5 + 6 * 0.05))
-    # PNG variant (read through matplotlib)
+    # PNG variant (read through Pillow)
     save_ros_map(grid, tmp_path / "p.yaml", image_format="png")
     assert load_ros_map(tmp_path / "p.yaml") == grid
 
@@ -185,6 +180,67 @@ def test_movingai_map_and_scen(tmp_path):
     (tmp_path / "bad2.scen").write_text("version 1\n0 tiny.map 6 4 0 0 4 3 4.0\n")
     with pytest.raises(ScenarioError):
         load_movingai_scen(tmp_path / "bad2.scen")
+
+
+def test_map_images_through_pillow(tmp_path):
+    """16-bit PGM, colour and transparent PNGs, and the compact PGM/PNG files save_ros_map writes."""
+    from PIL import Image
+
+    yaml = "image: {}\nresolution: 1\norigin: [0, 0, 0]\nmode: {}\n"
+    # 16-bit binary PGM: 0 occupied, 65535 free, 52000 (p = 0.207) unknown
+    (tmp_path / "d.pgm").write_bytes(b"P5\n3 1\n65535\n" + np.array([0, 65535, 52000], ">u2").tobytes())
+    (tmp_path / "d.yaml").write_text(yaml.format("d.pgm", "trinary"))
+    assert load_ros_map(tmp_path / "d.yaml").occupied.tolist() == [[True, False, True]]
+    img, maxval = read_pgm(tmp_path / "d.pgm")
+    assert maxval == 65535 and img.tolist() == [[0, 65535, 52000]]
+    # RGBA PNG: channels averaged; in scale mode a transparent pixel is unknown (occupied)
+    rgba = np.array([[[0, 0, 0, 255], [254, 254, 254, 255], [254, 254, 254, 0], [200, 250, 250, 255]]], np.uint8)
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "c.png")
+    (tmp_path / "c.yaml").write_text(yaml.format("c.png", "trinary"))
+    assert load_ros_map(tmp_path / "c.yaml").occupied.tolist() == [[True, False, False, False]]
+    (tmp_path / "s.yaml").write_text(yaml.format("c.png", "scale"))
+    assert load_ros_map(tmp_path / "s.yaml").occupied.tolist() == [[True, False, True, False]]
+    # a file that is no image names the image key
+    (tmp_path / "x.png").write_bytes(b"not a png")
+    (tmp_path / "x.yaml").write_text(yaml.format("x.png", "trinary"))
+    with pytest.raises(ScenarioError, match="map.image"):
+        load_ros_map(tmp_path / "x.yaml")
+    # what save_ros_map writes: binary PGM and 8-bit grey PNG
+    grid = OccupancyGrid(np.eye(3, dtype=bool), 0.5)
+    save_ros_map(grid, tmp_path / "w.yaml")
+    assert (tmp_path / "w.pgm").read_bytes().startswith(b"P5")
+    save_ros_map(grid, tmp_path / "w.yaml", image_format="png")
+    with Image.open(tmp_path / "w.png") as im:
+        assert im.mode == "L" and np.asarray(im).tolist() == [[254, 254, 0], [254, 0, 254], [0, 254, 254]]
+
+
+def test_parse_map_yaml():
+    """PyYAML with map_server's reading of numbers; bad documents name the key and the line."""
+    d = parse_map_yaml("image: m.pgm  # comment\nresolution: 5e-2\norigin: [-1, 2.5, 0]\nnegate: 0\n", "k")
+    assert d == {"image": "m.pgm", "resolution": 0.05, "origin": [-1, 2.5, 0], "negate": 0}
+    assert parse_map_yaml("") == {}
+    with pytest.raises(ScenarioError) as e:
+        parse_map_yaml("image: a.pgm\nresolution: [1, 2\n", "obstacles[0].map")
+    assert e.value.field == "obstacles[0].map" and "line" in str(e.value)
+    with pytest.raises(ScenarioError) as e:
+        parse_map_yaml("- a\n- b\n", "m")
+    assert e.value.field == "m"
+
+
+def test_grid_module_re_exports_its_former_names():
+    import hybridplan.datasets.maps as dmaps
+    import hybridplan.geometry.distance_field as dfield
+    import hybridplan.geometry.occupancy as occ
+    import hybridplan.grid as grid
+    import hybridplan.maps_io as mio
+
+    homes = {}
+    for mod in (occ, dfield, mio, dmaps):
+        homes.update({name: getattr(mod, name) for name in mod.__all__})
+    assert set(grid.__all__) <= set(homes)
+    for name in grid.__all__:
+        assert getattr(grid, name) is homes[name], name
+    assert grid.OccupancyGrid is hp.OccupancyGrid and grid.load_map is hp.load_map
 
 
 # --------------------------------------------------------------------------------------------

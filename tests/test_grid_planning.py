@@ -16,8 +16,8 @@ from hybridplan import grid as gridmod
 from hybridplan.grid import OccupancyGrid, example_map_names, load_example, load_movingai_scen
 from hybridplan.grid_search import grid_search
 from hybridplan.oracle import shortest_path
-from hybridplan.refine import solver_cache_info
 from hybridplan.scenario import Scenario
+from hybridplan.search.refine import solver_cache_info
 from hybridplan.world import Circle, World
 
 

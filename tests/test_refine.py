@@ -1,4 +1,5 @@
-"""Tests of :mod:`hybridplan.refine`: the NLP refinement, its certificate-backed results and its cache."""
+"""Tests of :mod:`hybridplan.search.refine`: the NLP refinement, its certificate-backed results and its cache
+(and of ``hybridplan.refine``, the module it used to be, now re-exporting it)."""
 
 from __future__ import annotations
 
@@ -7,12 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from hybridplan import refine as R
 from hybridplan.builtins import load_builtin, random_scenario
 from hybridplan.certify import certify_curve
 from hybridplan.curves import BSplineCurve
 from hybridplan.errors import OptionsError
 from hybridplan.scenario import Scenario
+from hybridplan.search import refine as R
 from hybridplan.world import Circle, Polygon, World
 
 BUILTINS = ["yarpiz", "seed-env1", "seed-env2", "seed-env3"]
@@ -260,3 +261,29 @@ def test_auto_n_ctrl_grows_with_obstacles_and_is_bucketed():
     b = R.auto_n_ctrl(many, line(many))
     assert a in R.N_CTRL_BUCKETS and b in R.N_CTRL_BUCKETS
     assert b > a
+
+
+def test_old_module_reexports_the_package():
+    """``hybridplan.refine`` serves every name it held, public and private, as the live object."""
+    import hybridplan.refine as old
+    from hybridplan.search.refine import cache, driver, geometry, nlp, warm_start
+
+    for name in old.__all__:
+        assert getattr(old, name) is getattr(R, name)
+    assert old._build is nlp._build and old._get_solver is cache._get_solver
+    assert old._CACHE is cache._CACHE and old._GRID_FIELDS is cache._GRID_FIELDS
+    assert old._geometry is geometry._geometry and old._SUCCESS is driver._SUCCESS
+    assert old.repair_polyline is warm_start.repair_polyline and old.BSplineCurve is BSplineCurve
+    assert "_param_vector" in dir(old)
+    with pytest.raises(AttributeError):
+        old.no_such_name  # noqa: B018
+
+
+def test_package_import_does_not_import_casadi():
+    import subprocess
+    import sys
+
+    code = ("import sys, hybridplan.search.refine, hybridplan.refine, hybridplan.search.refine.driver; "
+            "print('casadi' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

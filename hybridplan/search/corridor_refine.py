@@ -44,6 +44,9 @@ _QP_SOLVERS = ("piqp", "daqp", "highs", "qpoases")
 #: certificate's own slack is 1e-12 of the world's scale
 ROUNDING = 1e-14
 
+#: iterations without a new best curve length after which the length objective stops
+PATIENCE = 2
+
 
 @dataclass(frozen=True)
 class CorridorOptions:
@@ -176,9 +179,12 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     reweight = options.objective == "length"
 
     def objective(Q):
-        return _polygon_length(Q) if reweight else energy(Q, options.smoothing)
+        # the length objective stops on the curve's own length: its control polygon's length can
+        # rise while the curve still shortens
+        return BSplineCurve.clamped(Q, degree).length if reweight else energy(Q, options.smoothing)
 
     e_old = objective(P)
+    best_P, best_e, stall = P, e_old, 0
     status, message, it = "max_iterations", "", 0
     for it in range(1, options.max_iterations + 1):
         if deadline is not None and time.perf_counter() >= deadline:
@@ -213,10 +219,19 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         e_new = objective(Pn)
         P = Pn
         history.append(_polygon_length(P) * scale)
-        if e_old - e_new <= options.tol * e_old:
+        # reweighting is not monotone from one step to the next: stop after `patience` steps
+        # without a new best (the energy objective is monotone: patience 1), keep the best iterate
+        if e_new < best_e * (1.0 - options.tol):
+            best_P, best_e, stall = P, e_new, 0
+        else:
+            stall += 1
+            if e_new < best_e:
+                best_P, best_e = P, e_new
+        if stall >= (PATIENCE if reweight else 1):
             status = "converged"
             break
         e_old = e_new
+    P = best_P
     ctrl = P * scale + centre
     ctrl[0], ctrl[-1] = scenario.start, scenario.goal
     # held points exactly where the route puts them (the normalisation round trip rounds)

@@ -18,7 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ...grid import OccupancyGrid
+from ...geometry.occupancy import OccupancyGrid
 from ...world import World
 from ...geometry.arcs import arc_in_bounds, arc_world_clearance
 from ...geometry.steering import shortest_pieces

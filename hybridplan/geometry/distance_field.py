@@ -1,0 +1,197 @@
+"""The smooth signed distance field of an occupancy grid, for optimisers.
+
+The Euclidean distance transform sampled at cell centres, interpolated bilinearly or by a bicubic
+spline. It is *approximate*, within the error bounds below (in cells); the certificate always uses
+the exact :meth:`~hybridplan.geometry.occupancy.OccupancyGrid.signed_distance`.
+
+The functions take the grid as their first argument and cache their samples in the grid's
+``_field_cache`` (a per-grid dict), so :meth:`OccupancyGrid.field` and
+:meth:`OccupancyGrid.smooth_distance` are thin methods over them. Only numpy and scipy are used;
+the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``, ``origin`` and
+``signed_distance``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .occupancy import OccupancyGrid
+
+__all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
+           "smooth_distance"]
+
+_SQRT2 = math.sqrt(2.0)
+
+#: bound, in cells, on ``|field - signed_distance|`` at the cell centres: ``(sqrt(2) - 1) / 2``
+SMOOTH_CENTRE_ERROR = (_SQRT2 - 1.0) / 2.0
+#: bound, in cells, on ``|smooth_distance(method="linear") - signed_distance|`` everywhere in the field
+SMOOTH_LINEAR_ERROR = SMOOTH_CENTRE_ERROR + 1.0 / _SQRT2
+#: bound, in cells, on ``|smooth_distance(method="cubic") - signed_distance|`` everywhere in the field.
+#: Not a theorem: the interpolating spline overshoots at the field's kinks; the largest error seen on
+#: the example maps and on random grids is 0.6 cells (bilinear: 0.5), so 1 cell is stated with a margin
+#: and checked by the tests.
+SMOOTH_CUBIC_ERROR = 1.0
+
+
+def _key(bounds) -> tuple[float, ...] | None:
+    return None if bounds is None else tuple(float(v) for v in bounds)
+
+
+def field_window(grid: "OccupancyGrid", bounds) -> tuple[int, int, int, int]:
+    """Cell-index window ``[c0, c1) x [r0, r1)`` of the field (see :func:`field`)."""
+    ny, nx = grid.shape
+    margin = 4
+    pad = max(16, int(math.ceil(0.25 * max(nx, ny))))
+    if bounds is None:
+        return -margin, nx + margin, -margin, ny + margin
+    x0, y0 = grid.origin
+    r = grid.resolution
+    bx0, by0, bx1, by1 = (float(v) for v in bounds)
+    c0 = max(-pad, int(math.floor((bx0 - x0) / r)) - margin)
+    c1 = min(nx + pad, int(math.ceil((bx1 - x0) / r)) + margin)
+    r0 = max(-pad, int(math.floor((by0 - y0) / r)) - margin)
+    r1 = min(ny + pad, int(math.ceil((by1 - y0) / r)) + margin)
+    if c1 - c0 < 4 or r1 - r0 < 4:  # the bounds miss the grid: the field of the grid itself
+        return -margin, nx + margin, -margin, ny + margin
+    return c0, c1, r0, r1
+
+
+def field(grid: "OccupancyGrid", bounds: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sampled signed distance field of ``grid`` for optimisers: ``(xs, ys, values)`` (cached).
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    bounds : (xmin, ymin, xmax, ymax), optional
+        Region to cover (a scenario's bounds). The field covers it grown by 4 cells, clipped to
+        the grid grown by ``max(16 cells, 25 %)`` (beyond that use the exact distance, which is far
+        from the cells there); without bounds it covers the grid grown by 4 cells.
+
+    Returns
+    -------
+    xs : ndarray (nx_f,)
+        Increasing x of the sample columns (cell centres, spacing ``resolution``), metres.
+    ys : ndarray (ny_f,)
+        Increasing y of the sample rows, metres.
+    values : ndarray (nx_f, ny_f)
+        ``values[ix, iy]`` at ``(xs[ix], ys[iy])``: the Euclidean distance transform between cell
+        centres (``scipy.ndimage.distance_transform_edt``) minus half a cell, negated inside.
+        Read-only, like ``xs`` and ``ys``.
+
+    Notes
+    -----
+    Error bound (``r`` the resolution): at the sample points
+    ``|values - signed_distance| <= (sqrt(2) - 1) / 2 * r ~= 0.207 r`` (``values`` is an
+    upper bound outside and a lower bound inside). Bilinear interpolation of a 1-Lipschitz
+    function errs by at most ``r / sqrt(2)``, so the bilinear field is within ``0.914 r`` of the
+    exact distance (:data:`SMOOTH_LINEAR_ERROR`, a proved bound). The interpolating cubic spline
+    (what ``casadi.interpolant(..., "bspline", ...)`` and :func:`smooth_distance` build) overshoots a
+    little at the field's kinks: observed <= 0.6 r, stated as :data:`SMOOTH_CUBIC_ERROR` ``= 1.0 r``.
+    An optimiser that constrains ``smooth >= clearance + r`` therefore keeps the exact clearance;
+    the certificate always uses the exact distance.
+
+    For CasADi: ``casadi.interpolant("sdf", "bspline", [xs, ys], values.ravel(order="F"))``.
+    """
+    key = _key(bounds)
+    cache = grid._field_cache
+    hit = cache.get(("field", key))
+    if hit is not None:
+        return hit
+    from scipy.ndimage import distance_transform_edt
+
+    c0, c1, r0, r1 = field_window(grid, bounds)
+    ny, nx = grid.shape
+    # the distance transform must see every occupied cell and the free ring around the grid
+    u0, u1 = min(c0, -1), max(c1, nx + 1)
+    v0, v1 = min(r0, -1), max(r1, ny + 1)
+    big = np.zeros((v1 - v0, u1 - u0), dtype=bool)
+    big[-v0:-v0 + ny, -u0:-u0 + nx] = grid.occupied
+    res = grid.resolution
+    h = 0.5 * res
+    if grid.n_occupied == 0:
+        sd = np.full(big.shape, 10.0 * res * math.hypot(*big.shape))
+    else:
+        outside = distance_transform_edt(~big) * res - h
+        inside = distance_transform_edt(big) * res - h
+        sd = np.where(big, -inside, outside)
+    values = np.ascontiguousarray(sd[r0 - v0:r1 - v0, c0 - u0:c1 - u0].T)
+    x0, y0 = grid.origin
+    xs = x0 + (np.arange(c0, c1) + 0.5) * res
+    ys = y0 + (np.arange(r0, r1) + 0.5) * res
+    for arr in (xs, ys, values):
+        arr.flags.writeable = False
+    out = (xs, ys, values)
+    cache[("field", key)] = out
+    return out
+
+
+def _spline(grid: "OccupancyGrid", bounds):
+    """The interpolating bicubic spline of :func:`field` (cached)."""
+    key = _key(bounds)
+    cache = grid._field_cache
+    s = cache.get(("spline", key))
+    if s is None:
+        from scipy.interpolate import RectBivariateSpline
+
+        xs, ys, values = field(grid, bounds)
+        s = RectBivariateSpline(xs, ys, values, kx=3, ky=3, s=0)
+        cache[("spline", key)] = s
+    return s
+
+
+def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[float] | None = None, *,
+                    method: str = "cubic") -> np.ndarray:
+    """Interpolated signed distance of ``grid`` at ``points`` ``(..., 2)``, shape ``(...)``, metres.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    points : ndarray (..., 2)
+    bounds : (xmin, ymin, xmax, ymax), optional
+        The region the field covers (see :func:`field`); points outside the field get the
+        exact ``grid.signed_distance``.
+    method : {"cubic", "linear"}
+        ``"cubic"``: interpolating bicubic spline (C2; FITPACK). ``"linear"``: bilinear (fast,
+        continuous, 1-Lipschitz up to the sampling error).
+
+    Notes
+    -----
+    Within ``SMOOTH_CUBIC_ERROR * resolution`` (cubic) or ``SMOOTH_LINEAR_ERROR * resolution``
+    (linear) of the exact signed distance; see :func:`field`.
+    """
+    if method not in ("cubic", "linear"):
+        raise ValueError(f"method: expected 'cubic' or 'linear', got {method!r}")
+    p = np.asarray(points, dtype=float)
+    shape = p.shape[:-1]
+    flat = p.reshape(-1, 2)
+    xs, ys, values = field(grid, bounds)
+    x, y = flat[:, 0], flat[:, 1]
+    within = (x >= xs[0]) & (x <= xs[-1]) & (y >= ys[0]) & (y <= ys[-1])
+    all_in = bool(within.all())
+    xi, yi = (x, y) if all_in else (x[within], y[within])
+    if method == "cubic":
+        val = _spline(grid, bounds).ev(xi, yi)
+    else:
+        res = grid.resolution
+        fx = (xi - xs[0]) / res
+        fy = (yi - ys[0]) / res
+        ix = np.clip(np.floor(fx).astype(np.int64), 0, len(xs) - 2)
+        iy = np.clip(np.floor(fy).astype(np.int64), 0, len(ys) - 2)
+        tx = fx - ix
+        ty = fy - iy
+        v00 = values[ix, iy]
+        v10 = values[ix + 1, iy]
+        v01 = values[ix, iy + 1]
+        v11 = values[ix + 1, iy + 1]
+        val = (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
+    if all_in:
+        return np.asarray(val, dtype=float).reshape(shape)
+    out = np.empty(len(flat))
+    out[within] = val
+    if (~within).any():
+        out[~within] = grid.signed_distance(flat[~within])
+    return out.reshape(shape)
