@@ -29,10 +29,9 @@ from typing import Any
 import numpy as np
 
 from .assemble import finish
-from .global_search import outcome_result, search
 from .grid_search import grid_search
-from .hybrid_nlp import _UNREACHABLE, run_nlp_hybrid
-from .hybrid_options import PSO_TIME_SHARE, HybridOptions
+from .hybrid_nlp import _UNREACHABLE, global_stage, run_nlp_hybrid
+from .hybrid_options import HybridOptions
 from .registry import coerce_options, register_method
 from .result import PlanResult, Status
 from .scenario import Scenario
@@ -222,11 +221,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     the winning refinement's.
     """
     options = coerce_options(HybridOptions, options)
-    t0 = time.perf_counter()
-    deadline = None if time_limit is None else t0 + time_limit
-    s = search(scenario, options.pso, seed=seed,
-               time_limit=None if time_limit is None else PSO_TIME_SHARE * time_limit, callback=callback)
-    pso_res = outcome_result(scenario, "pso", options.pso, seed, s)
+    deadline, s, pso_res = global_stage(scenario, options, seed, time_limit, callback)
     timings: dict[str, float] = {"pso": s.seconds, "certify": pso_res.timings.get("certify", 0.0)}
     t1 = time.perf_counter()
     common = dict(seed=seed, options=options, stages={"pso": pso_res})

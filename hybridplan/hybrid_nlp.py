@@ -26,7 +26,20 @@ from .scenario import Scenario
 from .search.homotopy import distinct_candidates
 from .search.refine import RefineOutcome, refine
 
-__all__ = ["run_nlp_hybrid"]
+__all__ = ["run_nlp_hybrid", "global_stage"]
+
+
+def global_stage(scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None, callback):
+    """The seed method's PSO as a hybrid's first stage: ``(deadline, search outcome, its PlanResult)``.
+
+    Of a ``time_limit`` the PSO may use :data:`~hybridplan.hybrid_options.PSO_TIME_SHARE`; the
+    deadline is a ``time.perf_counter()`` value (``None`` without a limit).
+    """
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    s = search(scenario, options.pso, seed=seed,
+               time_limit=None if time_limit is None else PSO_TIME_SHARE * time_limit, callback=callback)
+    return deadline, s, outcome_result(scenario, "pso", options.pso, seed, s)
 
 
 def _remaining(deadline: float | None) -> float | None:
@@ -159,11 +172,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
         ``stages["pso"]`` and ``stages["refine"]`` hold the stages' own results.
     """
     options = coerce_options(HybridOptions, options)
-    t0 = time.perf_counter()
-    deadline = None if time_limit is None else t0 + time_limit
-    s = search(scenario, options.pso, seed=seed,
-               time_limit=None if time_limit is None else PSO_TIME_SHARE * time_limit, callback=callback)
-    pso_res = outcome_result(scenario, "pso", options.pso, seed, s)
+    deadline, s, pso_res = global_stage(scenario, options, seed, time_limit, callback)
     cands = distinct_candidates(s, scenario, options.multistart)
     graph_path, t_graph, verdict = None, 0.0, None
     if options.fallback == "graph" and not pso_res.feasible:

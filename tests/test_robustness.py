@@ -251,7 +251,7 @@ def _scenario_or_none(d):
 PROPERTY_METHODS = [("pso", FAST_PSO), ("pso-bezier", FAST_PSO), ("graph", None)]
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds(), st.integers(0, 1000))
 def test_nothing_claimed_that_isnt_true(d, seed):
     scenario = _scenario_or_none(d)
@@ -262,7 +262,7 @@ def test_nothing_claimed_that_isnt_true(d, seed):
         _check_result(scenario, result)
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds(), st.integers(0, 1000))
 def test_nothing_claimed_that_isnt_true_hybrid(d, seed):
     if "hybrid" not in hp.method_names():
@@ -276,7 +276,7 @@ def test_nothing_claimed_that_isnt_true_hybrid(d, seed):
         _check_result(scenario, stage)
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=4, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds(), st.integers(0, 1000))
 def test_nothing_claimed_that_isnt_true_ompl(d, seed):
     scenario = _scenario_or_none(d)

@@ -244,7 +244,6 @@ class _Problem:
             thr = self.R[: self.ncirc] - e
             disk_rows = np.column_stack([self.C[: self.ncirc], np.where(thr > 0, thr, 0.0) ** 2])
             ns = np.floor(L / g.h).astype(np.int64) + 1  # sub-segments shorter than a cell
-            corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
             cur = np.arange(n)
             k = 0
             # march from both ends at once: sub-segment k from A and sub-segment ns-1-k from B, so
@@ -258,27 +257,7 @@ class _Problem:
                 two = kb > k  # the B-end sub-segment differs from the A-end one
                 owner = np.concatenate([np.arange(len(cur)), np.nonzero(two)[0]])
                 kk = np.concatenate([np.full(len(cur), k), kb[two]])
-                nn = nsc[owner]
-                a, d = A[cur][owner], D[cur][owner]
-                p0 = a + (kk / nn)[:, None] * d
-                p1 = a + ((kk + 1) / nn)[:, None] * d
-                ix0, iy0 = g.cell_xy(np.minimum(p0, p1))
-                ix1, iy1 = g.cell_xy(np.maximum(p0, p1))
-                cx = ix0[:, None] + corner[:, 0]
-                cy = iy0[:, None] + corner[:, 1]
-                ok = (cx <= ix1[:, None]) & (cy <= iy1[:, None])
-                rows, cols = np.nonzero(ok)
-                own, disk = g.gather(cx[rows, cols] * g.ny + cy[rows, cols], owner[rows])
-                if len(own):
-                    seg = cur[own]
-                    sr = seg_rows[seg]
-                    dr = disk_rows[disk]
-                    wx = dr[:, 0] - sr[:, 0]
-                    wy = dr[:, 1] - sr[:, 1]
-                    t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
-                    qx = wx - t * sr[:, 2]
-                    qy = wy - t * sr[:, 3]
-                    alive[seg[qx * qx + qy * qy < dr[:, 2]]] = False
+                self._subsegments_hit(A, D, ns, seg_rows, disk_rows, cur[owner], kk, alive)
                 cur = cur[alive[cur]]
                 k += 1
         for v, box, poly in self.polys:

@@ -184,7 +184,9 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         return BSplineCurve.clamped(Q, degree).length if reweight else energy(Q, options.smoothing)
 
     e_old = objective(P)
-    best_P, best_e, stall = P, e_old, 0
+    # the best iterate is a QP's answer, never the route itself: the route may touch obstacles
+    # exactly (an oracle route at clearance 0), every QP answer keeps the margin from its planes
+    best_P, best_e, stall = None, np.inf, 0
     status, message, it = "max_iterations", "", 0
     for it in range(1, options.max_iterations + 1):
         if deadline is not None and time.perf_counter() >= deadline:
@@ -221,7 +223,7 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         history.append(_polygon_length(P) * scale)
         # reweighting is not monotone from one step to the next: stop after `patience` steps
         # without a new best (the energy objective is monotone: patience 1), keep the best iterate
-        if e_new < best_e * (1.0 - options.tol):
+        if best_P is None or e_new < best_e * (1.0 - options.tol):
             best_P, best_e, stall = P, e_new, 0
         else:
             stall += 1
@@ -231,7 +233,8 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
             status = "converged"
             break
         e_old = e_new
-    P = best_P
+    if best_P is not None:
+        P = best_P
     ctrl = P * scale + centre
     ctrl[0], ctrl[-1] = scenario.start, scenario.goal
     # held points exactly where the route puts them (the normalisation round trip rounds)
