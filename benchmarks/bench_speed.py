@@ -260,7 +260,7 @@ def oracle_alone(args):
 
             _repeat(once, args.repeats, args.budget)
             r = res[0]
-            rows.append([n, f"`{method}`" + (" (default)" if method == "full" else ""), _vs(_median(times), target),
+            rows.append([n, f"`{method}`" + (" (default)" if method == "lazy" else ""), _vs(_median(times), target),
                          f"{'solved' if r.solved else 'no path'}" + (f", length {r.length:.3f}" if r.solved else ""),
                          len(times)])
     print("## The exact oracle alone (`hybridplan.oracle.shortest_path(hp.random_scenario(n, seed=0))`)\n")

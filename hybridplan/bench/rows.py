@@ -39,7 +39,8 @@ column                        type      meaning
                                         is one, else the polyline's first / last segment; empty when
                                         neither heading is set or there is no path)
 ``iterations``                int       solver iterations: ``metrics["ipopt_iterations"]`` where
-                                        present, else ``metrics["iterations"]`` (PSO iterations,
+                                        IPOPT ran, else ``metrics["qp_iterations"]`` (corridor QPs),
+                                        else ``metrics["iterations"]`` (PSO iterations,
                                         OMPL planner iterations)
 ``time_to_first_solution``    float     anytime planners: s from solve start to the first path
 ``message``                   str       ``PlanResult.message``
@@ -193,7 +194,7 @@ def row_from_result(spec: RunSpec, result, scenario=None) -> dict:
     for stage, t in result.timings.items():
         if stage != "total":
             row[f"time_{stage}"] = _num(t)
-    iters = m.get("ipopt_iterations")
+    iters = m.get("ipopt_iterations") or m.get("qp_iterations")
     if iters is None:
         iters = m.get("iterations")
     row.update(
