@@ -12,7 +12,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-import shapely.geometry as sg
 from scipy.interpolate import BSpline
 from scipy.spatial import Delaunay, cKDTree
 
@@ -77,8 +76,7 @@ def obstacle_elements(world: World, c: float):
         if isinstance(o, Circle):
             out.append(("circle", grown_circle_samples(o.center, o.radius, c), True))
         elif isinstance(o, Polygon):
-            convex = sg.Polygon(o.vertices).convex_hull.area <= sg.Polygon(o.vertices).area * (1 + 1e-12)
-            out.append(("polygon", grown_polygon_samples(o.vertices, c), bool(convex)))
+            out.append(("polygon", grown_polygon_samples(o.vertices, c), _is_convex(o.vertices)))
         else:
             for sq in cell_squares(o):
                 out.append(("cell", grown_polygon_samples(sq, c, n_edge=9, n_ang=32, interior=1e9), True))
@@ -91,15 +89,35 @@ def nonconvex_triangles(world: World, c: float):
 
     out = []
     for o in world.polygons:
-        poly = sg.Polygon(o.vertices)
-        if poly.convex_hull.area <= poly.area * (1 + 1e-12):
+        if _is_convex(o.vertices):
             continue
-        grown = poly.buffer(1e-9)
         for tri in combinations(o.vertices, 3):
-            t = sg.Polygon(tri)
-            if t.area > 1e-9 and grown.contains(t):
+            t = np.asarray(tri, dtype=float)
+            if _area(t) > 1e-9 and _inside_or_on(o, t):
                 out.append(grown_polygon_samples(tri, c, n_edge=9, n_ang=32, interior=1e9))
     return out
+
+
+def _area(v) -> float:
+    v = np.asarray(v, dtype=float)
+    return 0.5 * abs(float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - v[:, 1] * np.roll(v[:, 0], -1))))
+
+
+def _is_convex(vertices) -> bool:
+    """Convex iff the polygon's area equals its convex hull's (scipy's Qhull)."""
+    from scipy.spatial import ConvexHull
+
+    v = np.asarray(vertices, dtype=float)
+    return bool(ConvexHull(v).volume <= _area(v) * (1 + 1e-12))
+
+
+def _inside_or_on(poly: Polygon, tri: np.ndarray) -> bool:
+    """Whether a triangle lies in the closed polygon: dense samples of its edges and interior."""
+    t = np.linspace(0.0, 1.0, 65)
+    edges = np.concatenate([tri[i] + t[:, None] * (tri[(i + 1) % 3] - tri[i]) for i in range(3)])
+    w = np.random.default_rng(0).dirichlet(np.ones(3), 200)
+    pts = np.concatenate([edges, w @ tri])
+    return bool(np.all(poly.signed_distance(pts) <= 1e-9))
 
 
 # ==================================================================================================
