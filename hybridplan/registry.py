@@ -89,8 +89,11 @@ def _ensure_loaded() -> None:
     """Import every method module (heavy dependencies still load lazily inside them)."""
     global _all_loaded
     if not _all_loaded:
-        from . import methods  # noqa: F401
-
+        # by name, from the table (the method modules import this one to register; the registry
+        # never imports them statically), then any module that registers without a row
+        for module in dict.fromkeys(target.partition(":")[0] for target, _ in METHODS.values()):
+            importlib.import_module(module)
+        importlib.import_module(f"{__package__}.methods")
         _all_loaded = True
 
 

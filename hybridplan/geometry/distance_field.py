@@ -14,12 +14,12 @@ the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .occupancy import OccupancyGrid
+# ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
+# imported: that module imports this one)
 
 __all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
            "smooth_distance"]
