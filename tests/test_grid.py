@@ -23,7 +23,8 @@ from hybridplan.errors import ScenarioError
 from hybridplan.datasets.maps import example_map_names, load_example
 from hybridplan.geometry.distance_field import SMOOTH_CUBIC_ERROR, SMOOTH_LINEAR_ERROR
 from hybridplan.geometry.occupancy import OccupancyGrid, rasterize
-from hybridplan.maps_io import (load_map, load_movingai_map, load_movingai_scen, load_ros_map, parse_map_yaml, read_pgm,
+from hybridplan.movingai_scen import load_movingai_scen
+from hybridplan.maps_io import (load_map, load_movingai_map, load_ros_map, parse_map_yaml, read_pgm,
                                  save_ros_map)
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
@@ -233,9 +234,10 @@ def test_grid_module_re_exports_its_former_names():
     import hybridplan.geometry.occupancy as occ
     import hybridplan.grid as grid
     import hybridplan.maps_io as mio
+    import hybridplan.movingai_scen as mscen
 
     homes = {}
-    for mod in (occ, dfield, mio, dmaps):
+    for mod in (occ, dfield, mio, mscen, dmaps):
         homes.update({name: getattr(mod, name) for name in mod.__all__})
     assert set(grid.__all__) <= set(homes)
     for name in grid.__all__:

@@ -18,7 +18,7 @@ LAYERS = {
     0: ["errors", "validation"],
     1: ["geometry"],
     2: ["world", "curves", "certify_hull", "certify", "metrics", "result", "scenario", "assemble"],
-    3: ["io", "maps_io", "grid", "builtins", "datasets"],
+    3: ["io", "maps_io", "movingai_scen", "grid", "builtins", "datasets"],
     4: ["cost", "pso", "grid_search", "oracle", "search", "refine"],
     5: ["global_search", "reference", "hybrid_options", "hybrid_nlp", "hybrid", "hybrid_method", "baselines",
         "registry", "methods"],
