@@ -260,15 +260,19 @@ class _Problem:
                 self._subsegments_hit(A, D, ns, seg_rows, disk_rows, cur[owner], kk, alive)
                 cur = cur[alive[cur]]
                 k += 1
+        self._polygon_pass(A, B, alive)
+        return alive
+
+    def _polygon_pass(self, A, B, alive):
+        """Mark dead the live segments ``[A, B]`` that enter a grown polygon (box-screened)."""
+        lo = np.minimum(A, B)
+        hi = np.maximum(A, B)
         for v, box, poly in self.polys:
-            lo = np.minimum(A, B)
-            hi = np.maximum(A, B)
             cand = alive & np.all(hi >= box[:2], axis=1) & np.all(lo <= box[2:], axis=1)
             ii = np.nonzero(cand)[0]
             if len(ii):
                 blocked = self._polygon_blocks(v, poly, A[ii], B[ii])
                 alive[ii[blocked]] = False
-        return alive
 
     def segments_free_batch(self, A, B, ends_done=False, ends_only=False):
         """:meth:`segments_free` for small batches: the same disks, pair tests and polygon tests.
@@ -307,14 +311,7 @@ class _Problem:
                 owner = np.repeat(inner, cnt)
                 kk = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt) + 1
                 self._subsegments_hit(A, D, ns, seg_rows, disk_rows, owner, kk, alive)
-        for v, box, poly in self.polys:
-            lo = np.minimum(A, B)
-            hi = np.maximum(A, B)
-            cand = alive & np.all(hi >= box[:2], axis=1) & np.all(lo <= box[2:], axis=1)
-            ii = np.nonzero(cand)[0]
-            if len(ii):
-                blocked = self._polygon_blocks(v, poly, A[ii], B[ii])
-                alive[ii[blocked]] = False
+        self._polygon_pass(A, B, alive)
         return alive
 
     def _disk_rows(self):
