@@ -22,7 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hybridplan import grid as G
+from hybridplan.datasets.example_maps import load_example
+from hybridplan.geometry.occupancy import rasterize
+from hybridplan.io.maps import load_map, save_ros_map
 from hybridplan.planner import plan
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
@@ -42,13 +44,13 @@ def big_map(n: int = 1000, res: float = 0.05, seed: int = 3) -> Scenario:
         w, h = (length, 0.3) if horiz else (0.3, length)
         obs.append(Polygon(((x, y), (x + w, y), (x + w, y + h), (x, y + h))))
     shapes = World((0.0, 0.0, size, size), tuple(obs))
-    grid = G.rasterize(shapes.clearance, (0.0, 0.0, size, size), res)
+    grid = rasterize(shapes.clearance, (0.0, 0.0, size, size), res)
     # saved and loaded back: the OMPL baselines run in a worker process and pass the scenario as a
     # dict, which names the map file
     folder = Path(tempfile.mkdtemp(prefix="bench_grid_"))
     path = folder / "generated.yaml"
-    G.save_ros_map(grid, path)
-    grid = G.load_map(path, source=str(path))
+    save_ros_map(grid, path)
+    grid = load_map(path, source=str(path))
     world = World((0.0, 0.0, size, size), (grid,))
     start, goal = np.array([1.0, 1.0]), np.array([size - 1.0, size - 1.0])
     return Scenario(f"generated-{n}x{n}", world, tuple(start), tuple(goal), clearance=0.3)
@@ -60,7 +62,7 @@ def _median(v):
 
 
 def run(repeats: int) -> str:
-    scens = [("warehouse", G.load_example("warehouse")), ("generated", big_map())]
+    scens = [("warehouse", load_example("warehouse")), ("generated", big_map())]
     lines = ["| map | cells | method | time limit (s) | median time (s) | median length (m) | certified | first plan (s) |",
              "|---|---|---|---|---|---|---|---|"]
     for label, scen in scens:

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from hybridplan.builtins import load_builtin, random_scenario
+from hybridplan.datasets.builtin import load_builtin, random_scenario
 from hybridplan.planner import optimal_length, plan
 
 

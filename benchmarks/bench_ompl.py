@@ -22,10 +22,10 @@ import statistics
 import sys
 import time
 
-from hybridplan.baselines.ompl import PLANNERS
-from hybridplan.builtins import builtin_names, load_builtin
+from hybridplan.methods.ompl import PLANNERS
+from hybridplan.datasets.builtin import builtin_names, load_builtin
 from hybridplan.planner import plan
-from hybridplan.registry import method_names
+from hybridplan.methods.registry import method_names
 
 
 def _median(values):

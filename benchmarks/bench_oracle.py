@@ -1,4 +1,4 @@
-"""Time :func:`hybridplan.oracle.shortest_path` against the number of circles, lazy A* and full graph.
+"""Time :func:`hybridplan.search.oracle.shortest_path` against the number of circles, lazy A* and full graph.
 
 Seeded random 100 x 100 worlds of circles with radii 0.5-2.0 (circles within 1 m of the start
 (1, 1) or the goal (99, 99) are left out), timed with ``time.perf_counter``; prints a Markdown table
@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from hybridplan.oracle import shortest_path
+from hybridplan.search.oracle import shortest_path
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, World
 

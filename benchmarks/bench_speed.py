@@ -11,7 +11,7 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
    and the smallest of those limits at which it reaches the default method's gap on the same
    world and seed (or "not within 5 s");
-3. the exact oracle alone (:func:`hybridplan.oracle.shortest_path`) at 1000 and 10 000 circles;
+3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles;
 4. the PSO stage alone (``timings["pso"]``): the default method's, and the seed method's (``pso``,
    the seed paper's settings);
 5. plan time against obstacle count (10, 30, 100, 300, 1000 random circles), also as CSV with
@@ -47,7 +47,7 @@ import time
 from pathlib import Path
 
 import hybridplan as hp
-import hybridplan.oracle as oracle
+import hybridplan.search.oracle as oracle
 from hybridplan.datasets import family_scenario
 
 SMALL_FAMILIES = ("bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit", "nonconvex", "mixed-random")
@@ -263,7 +263,7 @@ def oracle_alone(args):
             rows.append([n, f"`{method}`" + (" (default)" if method == "lazy" else ""), _vs(_median(times), target),
                          f"{'solved' if r.solved else 'no path'}" + (f", length {r.length:.3f}" if r.solved else ""),
                          len(times)])
-    print("## The exact oracle alone (`hybridplan.oracle.shortest_path(hp.random_scenario(n, seed=0))`)\n")
+    print("## The exact oracle alone (`hybridplan.search.oracle.shortest_path(hp.random_scenario(n, seed=0))`)\n")
     print(_table(["circles", "method", "median time", "result", "runs"], rows))
     print()
 

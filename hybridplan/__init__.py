@@ -22,17 +22,17 @@ __version__ = "0.1.0"
 
 #: public name -> the submodule defining it (imported on first access)
 _LAZY = {
-    "builtin_names": "builtins", "load_builtin": "builtins", "random_scenario": "builtins",
+    "builtin_names": "datasets.builtin", "load_builtin": "datasets.builtin", "random_scenario": "datasets.builtin",
     "Certificate": "certify", "certify_curve": "certify", "certify_polyline": "certify",
     "BSplineCurve": "curves", "curve_family": "curves",
-    "OccupancyGrid": "geometry.occupancy", "load_map": "maps_io", "save_ros_map": "maps_io",
+    "OccupancyGrid": "geometry.occupancy", "load_map": "io.maps", "save_ros_map": "io.maps",
     "HybridPlanError": "errors", "OptionsError": "errors", "ScenarioError": "errors",
     "UnknownMethodError": "errors",
-    "as_scenario": "io", "load_result": "io", "load_scenario": "io", "save_result": "io",
-    "save_scenario": "io",
+    "as_scenario": "io.json_files", "load_result": "io.json_files", "load_scenario": "io.json_files", "save_result": "io.json_files",
+    "save_scenario": "io.json_files",
     "DEFAULT_METHOD": "planner", "optimal_length": "planner", "plan": "planner",
-    "PSOOptions": "pso",
-    "get_method": "registry", "method_names": "registry",
+    "PSOOptions": "search.pso",
+    "get_method": "methods.registry", "method_names": "methods.registry",
     "PlanResult": "result", "Status": "result",
     "Scenario": "scenario",
     "Circle": "world", "Polygon": "world", "World": "world",
@@ -68,16 +68,16 @@ def __dir__():
 
 
 if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
-    from .builtins import builtin_names, load_builtin, random_scenario
+    from .datasets.builtin import builtin_names, load_builtin, random_scenario
     from .certify import Certificate, certify_curve, certify_polyline
     from .curves import BSplineCurve, curve_family
     from .errors import HybridPlanError, OptionsError, ScenarioError, UnknownMethodError
     from .geometry.occupancy import OccupancyGrid
-    from .maps_io import load_map, save_ros_map
-    from .io import as_scenario, load_result, load_scenario, save_result, save_scenario
+    from .io.maps import load_map, save_ros_map
+    from .io.json_files import as_scenario, load_result, load_scenario, save_result, save_scenario
     from .planner import DEFAULT_METHOD, optimal_length, plan
-    from .pso import PSOOptions
-    from .registry import get_method, method_names
+    from .search.pso import PSOOptions
+    from .methods.registry import get_method, method_names
     from .result import PlanResult, Status
     from .scenario import Scenario
     from .world import Circle, Polygon, World

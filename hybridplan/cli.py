@@ -90,7 +90,7 @@ def _heading_changes(args) -> dict:
 
 
 def _cmd_plan(args) -> int:
-    from .io import as_scenario, save_result
+    from .io.json_files import as_scenario, save_result
     from .planner import plan
 
     options = None
@@ -120,7 +120,7 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_scenarios(args) -> int:
-    from .builtins import builtin_json, builtin_names, load_builtin
+    from .datasets.builtin import builtin_json, builtin_names, load_builtin
 
     if args.show:
         sys.stdout.write(builtin_json(args.show))
@@ -143,7 +143,7 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_methods(args) -> int:
-    from .registry import get_method, method_names
+    from .methods.registry import get_method, method_names
 
     for name in method_names():
         m = get_method(name)

@@ -9,9 +9,9 @@ from typing import Any, Callable
 import numpy as np
 
 from .errors import OptionsError
-from .io import as_scenario
+from .io.json_files import as_scenario
 from .metrics import gap_pct
-from .registry import coerce_options, get_method
+from .methods.registry import coerce_options, get_method
 from .result import PlanResult
 from .scenario import Scenario
 
@@ -41,7 +41,7 @@ def _check_time_limit(time_limit: Any) -> float | None:
 
 
 def _oracle_length(scenario: Scenario) -> float | None:
-    from .oracle import cached_shortest_path, supports
+    from .search.oracle import cached_shortest_path, supports
 
     if not supports(scenario):
         return None
@@ -161,7 +161,7 @@ def plan(
             result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and finite else None
         ref = scen.reference_length
         if opt is None and ref is not None:
-            from .oracle import supports
+            from .search.oracle import supports
 
             if not supports(scen):
                 result.metrics["reference_length"] = float(ref)

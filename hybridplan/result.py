@@ -170,7 +170,7 @@ def curve_end_tangent(curve, end: str) -> np.ndarray | None:
 def _curve_parameters(curve, path: np.ndarray) -> np.ndarray:
     """The curve parameters of the points of ``path``, a sample of ``curve`` from its start to its end.
 
-    First the sampling of :func:`hybridplan.assemble.dense_path` is reproduced (every knot span cut
+    First the sampling of :func:`hybridplan.certified_result.dense_path` is reproduced (every knot span cut
     into the same number of equal parameter steps); when that does not give the path, each point is
     projected on the curve (nearest point of a fine sample, then Newton steps on
     ``(C(u) - p) . C'(u) = 0``), keeping the parameters in path order.

@@ -17,7 +17,7 @@ import numpy as np
 from .errors import ScenarioError
 from .world import Circle, OccupancyGrid, Polygon, World
 
-__all__ = ["Scenario"]
+__all__ = ["Scenario", "check_header"]
 
 
 def _number(value: Any, key: str, *, positive: bool = False, nonnegative: bool = False) -> float:
@@ -59,7 +59,7 @@ def _bounds(value: Any) -> tuple[float, float, float, float]:
     return b  # type: ignore[return-value]
 
 
-def _obstacle(spec: Any, key: str, base_dir: Path | None):
+def _obstacle(spec: Any, key: str):
     if isinstance(spec, OccupancyGrid):
         return spec
     if isinstance(spec, (Circle, Polygon)):
@@ -91,34 +91,34 @@ def _obstacle(spec: Any, key: str, base_dir: Path | None):
             raise ScenarioError(f"{key}.vertices", "a simple polygon", raw, detail="edges intersect")
         return poly
     if kind == "occupancy_grid":
-        return _grid_obstacle(spec, key, base_dir)
+        raise ScenarioError(key, "an OccupancyGrid object (Scenario.from_dict reads no files)", dict(spec),
+                            detail="read scenarios that name map files with hybridplan.load_scenario or "
+                                   "hybridplan.io.scenario_from_dict")
     raise ScenarioError(f"{key}.type", "'circle', 'polygon' or 'occupancy_grid'", kind)
 
 
-def _grid_obstacle(spec: Mapping, key: str, base_dir: Path | None) -> OccupancyGrid:
-    """An ``occupancy_grid`` obstacle: the map file (ROS YAML or MovingAI .map) relative to ``base_dir``.
+def check_header(data: Any) -> tuple[tuple[float, float, float, float], float | None, float | None]:
+    """Check what a scenario JSON object says besides its obstacles' geometry, before any work.
 
-    The path is kept as written, so :meth:`Scenario.to_dict` writes it back unchanged. Without a
-    ``base_dir``, a relative ``map`` is an error unless the spec carries ``resolved_map``, the
-    absolute path :meth:`OccupancyGrid.to_dict` adds (so ``Scenario.from_dict(s.to_dict())`` works).
+    The required keys, the headings, the bounds and that ``obstacles`` is a list; raises
+    :class:`ScenarioError` naming the key. Readers of map files call it first, so a malformed
+    scenario is reported before any map is read.
+
+    Returns
+    -------
+    bounds, start_heading, goal_heading
+        The bounds as floats and the headings normalised to ``(-pi, pi]`` (``None`` when free).
     """
-    from .maps_io import load_map
-
-    if "map" not in spec:
-        raise ScenarioError(f"{key}.map", "a map file path (required for an occupancy_grid)", None, detail="missing key")
-    raw = spec["map"]
-    if not isinstance(raw, (str, Path)) or not str(raw):
-        raise ScenarioError(f"{key}.map", "a map file path (string)", raw)
-    path = Path(raw)
-    if not path.is_absolute():
-        resolved = spec.get("resolved_map")
-        if base_dir is None and isinstance(resolved, str) and Path(resolved).is_absolute() and Path(resolved).is_file():
-            return load_map(Path(resolved), f"{key}.map", source=str(raw))
-        if base_dir is None:
-            raise ScenarioError(f"{key}.map", "an absolute path (the scenario has no folder to resolve a relative one)",
-                                str(raw), detail="load the scenario from a file or pass base_dir")
-        path = base_dir / path
-    return load_map(path, f"{key}.map", source=str(raw))
+    if not isinstance(data, Mapping):
+        raise ScenarioError("scenario", "a JSON object", data)
+    for key in ("name", "bounds", "start", "goal", "obstacles"):
+        if key not in data:
+            raise ScenarioError(key, "a value (required key)", None, detail="missing key")
+    start_heading = _heading(data.get("start_heading"), "start_heading")
+    goal_heading = _heading(data.get("goal_heading"), "goal_heading")
+    if not isinstance(data["obstacles"], (list, tuple)):
+        raise ScenarioError("obstacles", "a list", data["obstacles"])
+    return _bounds(data["bounds"]), start_heading, goal_heading
 
 
 @dataclass(frozen=True)
@@ -199,30 +199,22 @@ class Scenario:
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], base_dir: str | Path | None = None) -> "Scenario":
+    def from_dict(cls, data: Mapping[str, Any]) -> "Scenario":
         """Build and validate a scenario from the JSON object of ``formats.md``.
+
+        Pure data, no I/O: an ``occupancy_grid`` obstacle must already be an
+        :class:`~hybridplan.geometry.occupancy.OccupancyGrid`. The ``map`` files a scenario JSON
+        names are read by :func:`hybridplan.io.scenario_from_dict` (and :func:`hybridplan.load_scenario`),
+        which then call this.
 
         Parameters
         ----------
         data : mapping
-            The parsed scenario JSON.
-        base_dir : path, optional
-            Folder that relative map paths are resolved against (the scenario file's folder).
+            The parsed scenario JSON, with its grid obstacles already read.
         """
-        if not isinstance(data, Mapping):
-            raise ScenarioError("scenario", "a JSON object", data)
-        for key in ("name", "bounds", "start", "goal", "obstacles"):
-            if key not in data:
-                raise ScenarioError(key, "a value (required key)", None, detail="missing key")
-        # headings are checked before any work (maps are not loaded for a scenario that is invalid)
-        start_heading = _heading(data.get("start_heading"), "start_heading")
-        goal_heading = _heading(data.get("goal_heading"), "goal_heading")
-        base = Path(base_dir) if base_dir is not None else None
+        bounds, start_heading, goal_heading = check_header(data)
         obstacles_raw = data["obstacles"]
-        if not isinstance(obstacles_raw, (list, tuple)):
-            raise ScenarioError("obstacles", "a list", obstacles_raw)
-        bounds = _bounds(data["bounds"])
-        obstacles = tuple(_obstacle(o, f"obstacles[{i}]", base) for i, o in enumerate(obstacles_raw))
+        obstacles = tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(obstacles_raw))
         clearance = data.get("clearance", 0.0)
         if clearance is None:
             clearance = 0.0
@@ -233,7 +225,6 @@ class Scenario:
             goal=data["goal"],
             clearance=clearance,
             max_curvature=data.get("max_curvature"),
-            source=(base / "scenario.json") if base is not None else None,
             reference_length=data.get("reference_length"),
             reference_kind=data.get("reference_kind"),
             start_heading=start_heading,

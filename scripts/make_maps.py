@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hybridplan.geometry.occupancy import OccupancyGrid  # noqa: E402
-from hybridplan.maps_io import save_ros_map  # noqa: E402
+from hybridplan.io.maps import save_ros_map  # noqa: E402
 
 
 class Canvas:
@@ -219,7 +219,7 @@ def main(argv=None) -> int:
         if not reachable(grid, scen):
             raise SystemExit(f"{name}: start and goal are not connected at clearance {scen['clearance']}")
         if args.check:
-            from hybridplan.maps_io import load_ros_map
+            from hybridplan.io.maps import load_ros_map
 
             same = load_ros_map(args.out / f"{name}.yaml") == grid
             same &= json.loads((args.out / f"{name}.json").read_text()) == scen

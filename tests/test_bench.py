@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 import hybridplan as hp
-from hybridplan.builtins import builtin_json
+from hybridplan.datasets.builtin import builtin_json
 from hybridplan.bench import build_specs, load_checkpoint, parse_seeds, resolve_scenarios, run_suite
 from hybridplan.bench.cli import standalone_main
 from hybridplan.bench.report import csv_columns

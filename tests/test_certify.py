@@ -283,10 +283,10 @@ def test_menger_curvature_on_circle():
 def test_rrtstar_polyline_with_curvature_bound_is_never_feasible():
     """The false claim of issue #14: RRT*'s polylines turn at their vertices, so with a curvature
     bound they must come back not feasible, however gentle the circle through three vertices."""
-    from hybridplan.assemble import finish
+    from hybridplan.certified_result import certified_result
     from hybridplan.scenario import Scenario
 
     scen = Scenario("gentle", World((0.0, 0.0, 10.0, 10.0), ()), (1.0, 1.0), (9.0, 2.0), max_curvature=2.0)
     # three distant vertices: the Menger curvature is tiny, but the vertex turns by ~20 degrees
-    res = finish(scen, "rrtstar", path=np.array([[1.0, 1.0], [5.0, 2.5], [9.0, 2.0]]))
+    res = certified_result(scen, "rrtstar", path=np.array([[1.0, 1.0], [5.0, 2.5], [9.0, 2.0]]))
     assert not res.feasible and "unbounded" in res.message

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from hybridplan.builtins import builtin_names, load_builtin
+from hybridplan.datasets.builtin import builtin_names, load_builtin
 from hybridplan.cli import main
 from hybridplan.scenario import Scenario
 
@@ -208,7 +208,7 @@ def test_plan_heading_flag_is_checked_before_loading(capsys, monkeypatch, tmp_pa
 
 
 def _heading_builtin(monkeypatch):
-    import hybridplan.builtins as builtins
+    import hybridplan.datasets.builtin as builtins
 
     d = load_builtin("yarpiz").to_dict()
     d["name"], d["start_heading"], d["goal_heading"] = "headed", 0.75, -2.0
@@ -252,7 +252,7 @@ def test_plan_without_plot_loads_no_plotting_or_heavy_stack(tmp_path):
             f"code = main(['plan', 'seed-env1', '--method', 'pso', '--seed', '0', '--out', {str(tmp_path / 'r.json')!r}])\n"
             "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'matplotlib', 'ompl', 'dask', 'distributed', 'casadi'})\n"
             "mine = sorted(m for m in ('hybridplan.plotting', 'hybridplan.bench.runner', 'hybridplan.bench.report',\n"
-            "                          'hybridplan.baselines.ompl') if m in sys.modules)\n"
+            "                          'hybridplan.methods.ompl') if m in sys.modules)\n"
             "print('LOADED', heavy + mine)\nsys.exit(code)")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)

@@ -20,7 +20,7 @@ from hybridplan.curves import bezier_matrices, clamped_uniform_knots
 from hybridplan.datasets import family_scenario
 from hybridplan.geometry.separation import convex_obstacles, separating_planes
 from hybridplan.geometry.occupancy import OccupancyGrid
-from hybridplan.oracle import cached_shortest_path
+from hybridplan.search.oracle import cached_shortest_path
 from hybridplan.search.corridor import route_control_points, span_sets
 from hybridplan.search.corridor_refine import CorridorOptions, corridor_refine
 from hybridplan.search.routes import exact_route

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from matplotlib.path import Path
 
-from hybridplan.builtins import load_builtin
-from hybridplan.cost import DEFAULT_BETA, seed_cost
+from hybridplan.datasets.builtin import load_builtin
+from hybridplan.search.cost import DEFAULT_BETA, seed_cost
 from hybridplan.world import Circle, Polygon, World
 
 

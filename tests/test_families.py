@@ -16,7 +16,7 @@ import pytest
 import hybridplan as hp
 from hybridplan.datasets import FAMILIES, SLIT_EPS, family_scenario, slit, slit_parameters
 from hybridplan.errors import OptionsError
-from hybridplan.oracle import cached_shortest_path, shortest_path
+from hybridplan.search.oracle import cached_shortest_path, shortest_path
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon
 
@@ -90,7 +90,8 @@ def test_family_generators_use_only_lower_level_modules():
     import hybridplan.datasets as ds
 
     allowed = {"scenario", "world", "errors", "_common", "_open", "_walls", "_shapes", "families"}
-    for path in Path(ds.__file__).parent.glob("*.py"):
+    generators = ("__init__.py", "_common.py", "_open.py", "_walls.py", "_shapes.py", "families.py")
+    for path in (Path(ds.__file__).parent / name for name in generators):
         tree = ast.parse(path.read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.level > 0:

@@ -1,8 +1,7 @@
 """Occupancy-grid obstacles against independent brute-force geometry written here.
 
 Covers :mod:`hybridplan.geometry.occupancy` (exact distances), :mod:`hybridplan.geometry.distance_field`
-(the smooth field), :mod:`hybridplan.maps_io` (map files), :mod:`hybridplan.datasets.maps` (example maps)
-and the ``hybridplan.grid`` compatibility module.
+(the smooth field), :mod:`hybridplan.io.maps` (map files), :mod:`hybridplan.datasets.example_maps` (example maps).
 
 The references below never use the KD-tree / boundary-cell machinery of the occupancy grid: they
 measure every occupied square directly (and, inside, every free square and the region outside the
@@ -20,12 +19,13 @@ import pytest
 
 import hybridplan as hp
 from hybridplan.errors import ScenarioError
-from hybridplan.datasets.maps import example_map_names, load_example
+from hybridplan.datasets.example_maps import example_map_names, load_example
 from hybridplan.geometry.distance_field import SMOOTH_CUBIC_ERROR, SMOOTH_LINEAR_ERROR
 from hybridplan.geometry.occupancy import OccupancyGrid, rasterize
-from hybridplan.movingai_scen import load_movingai_scen
-from hybridplan.maps_io import (load_map, load_movingai_map, load_ros_map, parse_map_yaml, read_pgm,
+from hybridplan.io.movingai import load_movingai_scen
+from hybridplan.io.maps import (load_map, load_movingai_map, load_ros_map, parse_map_yaml, read_pgm,
                                  save_ros_map)
+from hybridplan.io import scenario_from_dict
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
 
@@ -228,23 +228,6 @@ def test_parse_map_yaml():
     assert e.value.field == "m"
 
 
-def test_grid_module_re_exports_its_former_names():
-    import hybridplan.datasets.maps as dmaps
-    import hybridplan.geometry.distance_field as dfield
-    import hybridplan.geometry.occupancy as occ
-    import hybridplan.grid as grid
-    import hybridplan.maps_io as mio
-    import hybridplan.movingai_scen as mscen
-
-    homes = {}
-    for mod in (occ, dfield, mio, mscen, dmaps):
-        homes.update({name: getattr(mod, name) for name in mod.__all__})
-    assert set(grid.__all__) <= set(homes)
-    for name in grid.__all__:
-        assert getattr(grid, name) is homes[name], name
-    assert grid.OccupancyGrid is hp.OccupancyGrid and grid.load_map is hp.load_map
-
-
 # --------------------------------------------------------------------------------------------
 # exact distances
 
@@ -431,10 +414,10 @@ def test_scenario_with_grid_loads_round_trips_and_plans(tmp_path):
     d = scen.to_dict()["obstacles"][0]
     assert d["type"] == "occupancy_grid" and d["map"] == "maps/wall.yaml"  # the path as written
     assert Path(d["resolved_map"]) == (tmp_path / "maps" / "wall.yaml").resolve()
-    again = Scenario.from_dict(scen.to_dict(), base_dir=tmp_path)
+    again = scenario_from_dict(scen.to_dict(), base_dir=tmp_path)
     assert again == scen and again.to_dict() == scen.to_dict()
     # without a folder, the resolved path is used (e.g. a dict sent to a worker process)
-    assert Scenario.from_dict(scen.to_dict()) == scen
+    assert scenario_from_dict(scen.to_dict()) == scen
     saved = tmp_path / "copy.json"
     hp.save_scenario(scen, saved)
     assert hp.load_scenario(saved) == scen
@@ -464,7 +447,7 @@ def test_bad_inputs_name_the_field(tmp_path):
     base = {"name": "x", "bounds": [0, 0, 5, 5], "start": [0.5, 0.5], "goal": [4.5, 4.5], "clearance": 0.0}
 
     def scen(obstacle):
-        return Scenario.from_dict({**base, "obstacles": [obstacle]}, base_dir=tmp_path)
+        return scenario_from_dict({**base, "obstacles": [obstacle]}, base_dir=tmp_path)
 
     with pytest.raises(ScenarioError) as e:
         scen({"type": "occupancy_grid", "map": "missing.yaml"})
@@ -476,7 +459,7 @@ def test_bad_inputs_name_the_field(tmp_path):
         scen({"type": "occupancy_grid", "map": "m.txt"})
     assert e.value.field == "obstacles[0].map"
     with pytest.raises(ScenarioError) as e:
-        Scenario.from_dict({**base, "obstacles": [{"type": "occupancy_grid", "map": "m.yaml"}]})
+        scenario_from_dict({**base, "obstacles": [{"type": "occupancy_grid", "map": "m.yaml"}]})
     assert e.value.field == "obstacles[0].map" and "absolute" in str(e.value)
 
     save_ros_map(OccupancyGrid(np.zeros((4, 4), bool), 1.0), tmp_path / "ok.yaml")

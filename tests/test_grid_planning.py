@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 
 import hybridplan as hp
-from hybridplan import grid as gridmod
-from hybridplan.grid import OccupancyGrid, example_map_names, load_example, load_movingai_scen
-from hybridplan.grid_search import grid_search
-from hybridplan.oracle import shortest_path
+from hybridplan.datasets.example_maps import example_map_names, load_example
+from hybridplan.geometry.occupancy import OccupancyGrid, rasterize
+from hybridplan.io.maps import MOVINGAI_REFERENCE_KIND
+from hybridplan.io.movingai import load_movingai_scen
+from hybridplan.search.lattice import grid_search
+from hybridplan.search.oracle import shortest_path
 from hybridplan.scenario import Scenario
 from hybridplan.search.refine import solver_cache_info
 from hybridplan.world import Circle, World
@@ -111,7 +113,7 @@ def test_rasterised_circles_give_oracle_like_lengths():
     cworld = World(bounds, circles)
     r = 0.05
     # conservative: every cell meeting a circle is occupied; the cells lie within r sqrt2 of them
-    g = gridmod.rasterize(cworld.clearance, bounds, r)
+    g = rasterize(cworld.clearance, bounds, r)
     clr = 0.1
     start, goal = (0.6, 0.8), (8.4, 6.3)
     gscen = Scenario("raster", World(bounds, (g,)), start, goal, clearance=clr)
@@ -229,7 +231,7 @@ def test_movingai_reference_length_round_trip(tmp_path):
     (q,) = load_movingai_scen(tmp_path / "blk.map.scen")
     scen = q.scenario
     assert scen.reference_length == pytest.approx(39.5)
-    assert scen.reference_kind == gridmod.MOVINGAI_REFERENCE_KIND
+    assert scen.reference_kind == MOVINGAI_REFERENCE_KIND
     d = scen.to_dict()
     assert d["reference_length"] == pytest.approx(39.5) and d["reference_kind"] == scen.reference_kind
     res = hp.plan(scen, "hybrid", seed=0, time_limit=30)
@@ -237,7 +239,7 @@ def test_movingai_reference_length_round_trip(tmp_path):
     m = res.metrics
     assert m["optimal_length"] is None and m["gap_pct"] is None
     assert m["reference_length"] == pytest.approx(39.5)
-    assert m["reference_kind"] == gridmod.MOVINGAI_REFERENCE_KIND
+    assert m["reference_kind"] == MOVINGAI_REFERENCE_KIND
     assert m["reference_gap_pct"] == pytest.approx(100 * (res.length / 39.5 - 1))
     with pytest.raises(hp.ScenarioError if hasattr(hp, "ScenarioError") else ValueError):
         scen.replace(reference_length=-1.0)

@@ -8,9 +8,9 @@ import time
 import numpy as np
 import pytest
 
-import hybridplan.hybrid as H
-from hybridplan import refine as R
-from hybridplan.builtins import load_builtin, random_scenario
+import hybridplan.methods.refine as H
+from hybridplan.curves import BSplineCurve
+from hybridplan.datasets.builtin import load_builtin, random_scenario
 from hybridplan.certify import certify_curve
 from hybridplan.errors import OptionsError
 from hybridplan.planner import plan
@@ -71,7 +71,7 @@ def test_walled_off_goal_infeasible():
 
 def _has_oracle() -> bool:
     try:
-        import hybridplan.oracle  # noqa: F401
+        import hybridplan.search.oracle  # noqa: F401
     except ImportError:
         return False
     return True
@@ -100,7 +100,7 @@ def test_refine_method_default_and_given_initial():
 
 
 def test_graph_refine_close_to_oracle():
-    pytest.importorskip("hybridplan.oracle")
+    pytest.importorskip("hybridplan.search.oracle")
     res = plan("seed-env2", "graph+refine")
     assert res.feasible, res.message
     assert res.metrics["gap_pct"] < 1.0
@@ -117,7 +117,7 @@ def test_curvature_bounded_hybrid():
 
 
 def test_multistart_never_worse_and_distinct_classes():
-    from hybridplan.global_search import search
+    from hybridplan.methods.swarm import search
 
     scen = load_builtin("yarpiz")
     one = plan(scen, "hybrid", seed=3, options={"multistart": 1})
@@ -145,12 +145,12 @@ def _broken_corridor(scenario, route, options=None, *, deadline=None, degree=3, 
     """A corridor refinement that 'fails': the straight line start -> goal, through the obstacles."""
     from hybridplan.search.corridor_refine import CorridorOutcome
 
-    line = R.BSplineCurve.clamped(np.array([scenario.start, scenario.goal]), 1)
+    line = BSplineCurve.clamped(np.array([scenario.start, scenario.goal]), 1)
     return CorridorOutcome(line, 0, "qp_failed", "pretend failure", 0.0, [], 2)
 
 
 def test_fallback_to_pso_when_refinement_not_certified(monkeypatch):
-    import hybridplan.hybrid_method as HM
+    import hybridplan.methods.hybrid as HM
 
     monkeypatch.setattr(HM, "corridor_refine", _broken_corridor)
     res = plan("seed-env1", "hybrid", seed=1)
@@ -164,7 +164,7 @@ def test_fallback_to_pso_when_refinement_not_certified(monkeypatch):
 def test_fallback_to_exact_route_when_nothing_smooth_is_certified(monkeypatch):
     """No dead end: with neither a refined curve nor the PSO path certified, the certified exact
     tangent-graph route (G1) comes back, and the message says which it is."""
-    import hybridplan.hybrid_method as HM
+    import hybridplan.methods.hybrid as HM
 
     monkeypatch.setattr(HM, "corridor_refine", _broken_corridor)
     scen = random_scenario(300, seed=1)  # three free PSO points cannot thread 300 circles
@@ -177,7 +177,7 @@ def test_fallback_to_exact_route_when_nothing_smooth_is_certified(monkeypatch):
 
 
 def test_pso_path_kept_when_every_refined_route_is_longer(monkeypatch):
-    import hybridplan.hybrid_method as HM
+    import hybridplan.methods.hybrid as HM
 
     real = HM.corridor_refine
 
@@ -234,6 +234,6 @@ def test_casadi_not_imported_by_package_import():
     import subprocess
     import sys
 
-    code = "import sys, hybridplan, hybridplan.methods, hybridplan.refine; print('casadi' in sys.modules)"
+    code = "import sys, hybridplan, hybridplan.methods, hybridplan.methods.registry, hybridplan.search.refine; print('casadi' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

@@ -14,7 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 
 import hybridplan
-from hybridplan.registry import METHODS, get_method, method_names, options_type
+from hybridplan.methods.registry import METHODS, get_method, method_names, options_type
 
 HEAVY = ("ompl", "matplotlib", "dask", "distributed", "casadi")
 
@@ -41,7 +41,7 @@ def _all_modules() -> list[str]:
 
 def test_walk_finds_the_package():
     mods = _all_modules()
-    for name in ("hybridplan.cli", "hybridplan.planner", "hybridplan.registry", "hybridplan.plotting",
+    for name in ("hybridplan.cli", "hybridplan.planner", "hybridplan.methods.registry", "hybridplan.plotting",
                  "hybridplan.bench.runner"):
         assert name in mods
 
@@ -91,7 +91,7 @@ def test_default_plan_loads_only_what_it_uses():
     loaded = _loaded_after("import hybridplan as hp\nassert hp.plan('seed-env1', seed=0).feasible")
     for heavy in HEAVY:
         assert heavy not in loaded, heavy
-    for mod in ("hybridplan.baselines.ompl", "hybridplan.plotting", "hybridplan.bench.runner", "hybridplan.methods"):
+    for mod in ("hybridplan.methods.ompl", "hybridplan.plotting", "hybridplan.bench.runner", "hybridplan.methods.refine"):
         assert mod not in loaded, mod
 
 
@@ -117,10 +117,10 @@ def test_method_table_matches_the_registrations():
 
 
 def test_get_method_imports_only_its_module():
-    loaded = _loaded_after("from hybridplan.registry import get_method\nget_method('pso')")
-    assert "hybridplan.global_search" in loaded
-    for mod in ("hybridplan.baselines.ompl", "hybridplan.hybrid_method", "hybridplan.methods"):
+    loaded = _loaded_after("from hybridplan.methods.registry import get_method\nget_method('pso')")
+    assert "hybridplan.methods.swarm" in loaded
+    for mod in ("hybridplan.methods.ompl", "hybridplan.methods.hybrid", "hybridplan.methods.refine"):
         assert mod not in loaded, mod
     # an OMPL method loads its module, never OMPL itself
-    loaded = _loaded_after("from hybridplan.registry import get_method\nget_method('rrtstar')")
-    assert "hybridplan.baselines.ompl.methods" in loaded and "ompl" not in loaded
+    loaded = _loaded_after("from hybridplan.methods.registry import get_method\nget_method('rrtstar')")
+    assert "hybridplan.methods.ompl.methods" in loaded and "ompl" not in loaded

@@ -17,24 +17,16 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hybridplan"
 LAYERS = {
     0: ["errors", "validation"],
     1: ["geometry"],
-    2: ["world", "curves", "certify_hull", "certify", "metrics", "result", "scenario", "assemble"],
-    3: ["io", "maps_io", "movingai_scen", "grid", "builtins", "datasets"],
-    4: ["cost", "pso", "grid_search", "oracle", "search", "refine"],
-    5: ["global_search", "reference", "hybrid_options", "hybrid_nlp", "hybrid", "hybrid_method", "baselines",
-        "registry", "methods"],
+    2: ["world", "curves", "certify_hull", "certify", "metrics", "result", "scenario", "certified_result"],
+    3: ["io", "datasets"],
+    4: ["search"],
+    5: ["methods"],
     6: ["planner", "cli", "plotting", "bench", "__init__", "__main__"],
 }
 _LAYER_OF = {name: layer for layer, names in LAYERS.items() for name in names}
 
 #: largest module, lines
 MAX_LINES = 500
-
-#: upward imports known and not yet removed, with the reason (each one is a to-do of issue #15)
-KNOWN_UPWARD = {
-    ("hybridplan.scenario", "hybridplan.maps_io"):
-        "Scenario.from_dict reads the occupancy-grid maps its dict names; the reading belongs in io",
-}
-
 
 def _modules():
     for path in sorted(PACKAGE.rglob("*.py")):
@@ -87,7 +79,7 @@ def test_layers_import_only_downwards():
             top = _top(target)
             if top is None or top not in _LAYER_OF:
                 continue
-            if _LAYER_OF[top] > mine and (module, target) not in KNOWN_UPWARD:
+            if _LAYER_OF[top] > mine:
                 bad.append(f"{module}:{line} imports {target} (layer {_LAYER_OF[top]} > {mine})")
     assert not bad, "\n".join(bad)
 

@@ -1,4 +1,4 @@
-"""Tests of the OMPL baselines (``hybridplan.baselines.ompl``).
+"""Tests of the OMPL baselines (``hybridplan.methods.ompl``).
 
 Budgets are 0.2-0.4 s so the whole file runs in well under a minute. Feasibility claims are checked
 here independently of the project's certifier (exact segment distances written in this file).
@@ -20,12 +20,12 @@ import pytest
 
 pytest.importorskip("ompl")
 
-import hybridplan.baselines.ompl as ompl_module  # noqa: E402
-from hybridplan.assemble import finish  # noqa: E402
-from hybridplan.baselines.ompl import PLANNERS, OMPLOptions  # noqa: E402
+import hybridplan.methods.ompl as ompl_module  # noqa: E402
+from hybridplan.certified_result import certified_result  # noqa: E402
+from hybridplan.methods.ompl import PLANNERS, OMPLOptions  # noqa: E402
 from hybridplan.errors import OptionsError  # noqa: E402
 from hybridplan.planner import plan  # noqa: E402
-from hybridplan.registry import method_names  # noqa: E402
+from hybridplan.methods.registry import method_names  # noqa: E402
 from hybridplan.result import Status  # noqa: E402
 from hybridplan.scenario import Scenario  # noqa: E402
 from hybridplan.world import Circle, Polygon, World  # noqa: E402
@@ -271,7 +271,7 @@ def test_exact_motion_check_never_crosses_the_wall():
 def test_clipping_polyline_through_finish_is_infeasible():
     scen = circles_scenario()
     straight = np.array([scen.start, scen.goal])
-    res = finish(scen, "rrtstar", path=straight, metrics={"motion_check": "ompl"})
+    res = certified_result(scen, "rrtstar", path=straight, metrics={"motion_check": "ompl"})
     assert not res.feasible and res.status == Status.APPROXIMATE
 
 

@@ -85,7 +85,7 @@ def _half_turn_world(disk):
 
 
 def _motion_ok(world, q1, q2, rho, clearance=0.0):
-    from hybridplan.baselines.ompl.validators import WorldChecker, curved_motion_ok
+    from hybridplan.methods.ompl.validators import WorldChecker, curved_motion_ok
 
     return curved_motion_ok(shortest_pieces(q1, q2, rho, False), WorldChecker(world, clearance))
 
@@ -113,7 +113,7 @@ def test_validator_accepts_a_tangent_arc():
 
 def test_ompl_validator_agrees_and_rejects_the_clip():
     ob = pytest.importorskip("ompl.base")
-    from hybridplan.baselines.ompl.validators import WorldChecker, curved_motion_validator_class
+    from hybridplan.methods.ompl.validators import WorldChecker, curved_motion_validator_class
 
     ang = math.pi / 16
     w = _half_turn_world(Circle((math.cos(ang), 1.0 + math.sin(ang)), 0.02))

@@ -1,4 +1,4 @@
-"""Tests of the exact shortest-path oracle (`hybridplan.oracle`).
+"""Tests of the exact shortest-path oracle (`hybridplan.search.oracle`).
 
 Closed forms where a hand formula exists; elsewhere an independent approximate method written here:
 the exact visibility graph of *polygonised* obstacles. Inscribed polygons (smaller obstacles) give a
@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull
 
 from hybridplan.errors import ScenarioError
-from hybridplan.oracle import OracleResult, pieces_length, sample, shortest_path, supports
+from hybridplan.search.oracle import OracleResult, pieces_length, sample, shortest_path, supports
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
 

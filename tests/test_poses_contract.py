@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import hybridplan as hp
-from hybridplan.assemble import dense_path
+from hybridplan.certified_result import dense_path
 from hybridplan.bench.rows import METRIC_COLUMNS, RunSpec, error_row, execute, heading_columns, row_from_result
 from hybridplan.curves import BSplineCurve
 from hybridplan.errors import HybridPlanError
-from hybridplan.io import load_result, save_result
+from hybridplan.io.json_files import load_result, save_result
 from hybridplan.result import PlanResult, Status, curve_end_tangent, end_tangents, path_poses
 from hybridplan.scenario import Scenario
 from hybridplan.world import World

@@ -7,9 +7,9 @@ import pytest
 from scipy.interpolate import BSpline
 
 import hybridplan as hp
-from hybridplan.builtins import builtin_names, load_builtin
+from hybridplan.datasets.builtin import builtin_names, load_builtin
 from hybridplan.errors import OptionsError
-from hybridplan.pso import PSOOptions, _group_best, pso
+from hybridplan.search.pso import PSOOptions, _group_best, pso
 
 CENTRE = np.array([1.0, -2.0, 0.5, 3.0])
 LO, HI = -5.0 * np.ones(4), 5.0 * np.ones(4)

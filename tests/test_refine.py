@@ -1,5 +1,5 @@
 """Tests of :mod:`hybridplan.search.refine`: the NLP refinement, its certificate-backed results and its cache
-(and of ``hybridplan.refine``, the module it used to be, now re-exporting it)."""
+"""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from hybridplan.builtins import load_builtin, random_scenario
+from hybridplan.datasets.builtin import load_builtin, random_scenario
 from hybridplan.certify import certify_curve
 from hybridplan.curves import BSplineCurve
 from hybridplan.errors import OptionsError
@@ -20,7 +20,7 @@ BUILTINS = ["yarpiz", "seed-env1", "seed-env2", "seed-env3"]
 
 
 def _pso_curve(scenario, seed=0):
-    from hybridplan.global_search import search
+    from hybridplan.methods.swarm import search
 
     s = search(scenario, seed=seed)
     return s.family.curve(s.best_points)
@@ -169,7 +169,7 @@ def test_gap_single_disk_closed_form():
 
 
 def test_gap_to_oracle_on_builtin():
-    oracle = pytest.importorskip("hybridplan.oracle")
+    oracle = pytest.importorskip("hybridplan.search.oracle")
     scen = load_builtin("seed-env1")
     orc = oracle.shortest_path(scen)
     assert orc.status == "solved"
@@ -202,7 +202,7 @@ def test_polygon_world_is_certified():
     out = R.refine(scen, init)
     assert out.certified, out.message
     assert scen.world.clearance(out.curve.sample(5000)).min() >= 0.0
-    oracle = pytest.importorskip("hybridplan.oracle")
+    oracle = pytest.importorskip("hybridplan.search.oracle")
     orc = oracle.shortest_path(scen)
     assert out.length >= orc.length * (1 - 1e-6)
     assert 100.0 * (out.length / orc.length - 1.0) < 2.0
@@ -263,27 +263,11 @@ def test_auto_n_ctrl_grows_with_obstacles_and_is_bucketed():
     assert b > a
 
 
-def test_old_module_reexports_the_package():
-    """``hybridplan.refine`` serves every name it held, public and private, as the live object."""
-    import hybridplan.refine as old
-    from hybridplan.search.refine import cache, driver, geometry, nlp, warm_start
-
-    for name in old.__all__:
-        assert getattr(old, name) is getattr(R, name)
-    assert old._build is nlp._build and old._get_solver is cache._get_solver
-    assert old._CACHE is cache._CACHE and old._GRID_FIELDS is cache._GRID_FIELDS
-    assert old._geometry is geometry._geometry and old._SUCCESS is driver._SUCCESS
-    assert old.repair_polyline is warm_start.repair_polyline and old.BSplineCurve is BSplineCurve
-    assert "_param_vector" in dir(old)
-    with pytest.raises(AttributeError):
-        old.no_such_name  # noqa: B018
-
-
 def test_package_import_does_not_import_casadi():
     import subprocess
     import sys
 
-    code = ("import sys, hybridplan.search.refine, hybridplan.refine, hybridplan.search.refine.driver; "
+    code = ("import sys, hybridplan.search.refine, hybridplan.search.refine.driver; "
             "print('casadi' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"

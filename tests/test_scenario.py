@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import hybridplan as hp
-from hybridplan.builtins import builtin_json, builtin_names, load_builtin
+from hybridplan.datasets.builtin import builtin_json, builtin_names, load_builtin
 from hybridplan.errors import HybridPlanError, ScenarioError
-from hybridplan.io import as_scenario, load_scenario, save_scenario
+from hybridplan.io.json_files import as_scenario, load_scenario, save_scenario
+from hybridplan.io import scenario_from_dict
 from hybridplan.scenario import Scenario
 from hybridplan.world import Circle, Polygon, World
 
@@ -361,7 +362,7 @@ def test_bad_heading_rejected_before_loading_maps(key, tmp_path):
     d["obstacles"] = [{"type": "occupancy_grid", "map": "missing.yaml"}]
     d[key] = "north"
     with pytest.raises(ScenarioError) as info:
-        Scenario.from_dict(d, base_dir=tmp_path)
+        scenario_from_dict(d, base_dir=tmp_path)
     assert info.value.field == key
 
 
@@ -422,3 +423,12 @@ def test_headings_compared_and_replace():
     # positional construction of the existing fields still works
     u = Scenario("t", s.world, s.start, s.goal, 0.1, None)
     assert u.start_heading is None and u == s
+
+
+def test_from_dict_reads_no_files():
+    # Scenario is pure data: a grid named by its map file is read by the io layer, not here
+    d = base()
+    d["obstacles"] = [d["obstacles"][0], {"type": "occupancy_grid", "map": "office.yaml"}]
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(d)
+    assert info.value.field == "obstacles[1]" and "scenario_from_dict" in str(info.value)

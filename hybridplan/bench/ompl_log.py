@@ -124,7 +124,7 @@ def _resolved_options(method: str, options: str) -> dict:
     """The method's full options (defaults filled in) for a row's ``options`` JSON."""
     given = json.loads(options) if options else {}
     try:
-        from ..registry import coerce_options, get_method
+        from ..methods.registry import coerce_options, get_method
 
         opts = coerce_options(get_method(method).options_type, given or None)
         return dataclasses.asdict(opts)

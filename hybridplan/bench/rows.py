@@ -238,7 +238,7 @@ def execute(spec: RunSpec) -> dict:
 
     This is the function shipped to worker processes (local pool or Dask workers).
     """
-    from ..io import as_scenario
+    from ..io.json_files import as_scenario
     from ..planner import plan
 
     scenario = None

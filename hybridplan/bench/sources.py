@@ -148,7 +148,7 @@ def _n_obstacles(scenario) -> int:
 
 
 def _from_file(path: Path, source: str) -> ScenarioEntry:
-    from ..io import load_scenario
+    from ..io.json_files import load_scenario
 
     try:
         scen = load_scenario(path)
@@ -158,13 +158,15 @@ def _from_file(path: Path, source: str) -> ScenarioEntry:
 
 
 def _expand(source: Any) -> list[ScenarioEntry]:
-    from ..builtins import builtin_names, load_builtin, random_scenario
+    from ..datasets.builtin import builtin_names, load_builtin, random_scenario
     from ..scenario import Scenario
 
     if isinstance(source, Scenario):
         return [ScenarioEntry(source.name, source.to_dict(), _n_obstacles(source), source.name, source)]
     if isinstance(source, Mapping):
-        scen = Scenario.from_dict(source)
+        from ..io import scenario_from_dict
+
+        scen = scenario_from_dict(source)
         return [ScenarioEntry(scen.name, scen.to_dict(), _n_obstacles(scen), scen.name, scen)]
     if isinstance(source, Path):
         source = str(source)

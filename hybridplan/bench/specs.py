@@ -54,7 +54,7 @@ def parse_seeds(seeds: Any) -> list[int]:
 
 
 def _parse_methods(methods: Any) -> list[str]:
-    from ..registry import get_method
+    from ..methods.registry import get_method
 
     if isinstance(methods, str):
         methods = [m.strip() for m in methods.split(",") if m.strip()]

@@ -1,6 +1,6 @@
 """The occupancy grid: a 2-D obstacle made of occupied square cells, with exact distances to it.
 
-Pure geometry (numpy and scipy only); reading and writing map files is :mod:`hybridplan.maps_io`,
+Pure geometry (numpy and scipy only); reading and writing map files is :mod:`hybridplan.io.maps`,
 the smooth field for optimisers :mod:`hybridplan.geometry.distance_field`.
 
 Conventions
@@ -436,7 +436,7 @@ class OccupancyGrid:
         ------
         ScenarioError
             When the grid was not loaded from a file (save it with
-            :func:`~hybridplan.maps_io.save_ros_map` and load that, or set ``source``).
+            :func:`~hybridplan.io.maps.save_ros_map` and load that, or set ``source``).
         """
         if self.source is None:
             raise ScenarioError("map", "a grid loaded from a map file (save it with save_ros_map first)", None,

@@ -6,7 +6,7 @@ only the path's total length (``getPath(s1, s2).length()``), not its segment typ
 module recomputes the same words in plain Python (Dubins 1957 / Shkel--Lumelsky's closed forms; the
 Reeds--Shepp 1990 formulas 8.1--8.11 with time-flip, reflection and backwards symmetries, enumerated
 in OMPL's order with OMPL's strict "shorter wins" rule) so that every piece can be checked exactly.
-:mod:`hybridplan.baselines.ompl.validators` compares each result with OMPL's own length and
+:mod:`hybridplan.methods.ompl.validators` compares each result with OMPL's own length and
 interpolation and rejects a motion on any disagreement, so a difference between the two can only
 cost completeness, never soundness.
 

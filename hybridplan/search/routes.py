@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..certify_hull import contact_tolerance
-from ..grid_search import shortcut_polyline
+from .lattice import shortcut_polyline
 from ..scenario import Scenario
 
 __all__ = ["exact_route", "taut_route", "heading_legs", "dubins_route", "ARC_STEP"]
@@ -23,7 +23,7 @@ ARC_STEP = 0.4
 
 def exact_route(scenario: Scenario, oracle_result, arc_step: float = ARC_STEP) -> np.ndarray | None:
     """The oracle's shortest path as a route: ``(m, 2)``, or ``None`` when it found none."""
-    from ..oracle import sample
+    from .oracle import sample
 
     if not oracle_result.solved:
         return None

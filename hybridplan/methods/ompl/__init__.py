@@ -34,7 +34,7 @@ Curvature-bounded methods
   reversing pieces) go to ``result.poses`` where the result type has the field, else to
   ``metrics["poses"]``. ``metrics["dubins_certified"]`` says whether every motion was checked
   exactly, the radius respects the bound and the headings match. ``feasible`` is still set by
-  :func:`hybridplan.assemble.finish` alone, whose polyline certificate rejects the turning vertices
+  :func:`hybridplan.certified_result.certified_result` alone, whose polyline certificate rejects the turning vertices
   of any polyline when ``max_curvature`` is set: these methods are honestly not feasible there.
 
 Budget
@@ -54,7 +54,7 @@ How the planners are set up
   corners; ``motion_check="ompl"`` keeps it, for comparisons.
 * The optimisation objective is path length (``PathLengthOptimizationObjective``, cost threshold 0,
   so the anytime planners use the whole budget unless they prove optimality, as BIT* may).
-* Whatever OMPL says, the path is certified by :func:`hybridplan.assemble.finish` (exact segment
+* Whatever OMPL says, the path is certified by :func:`hybridplan.certified_result.certified_result` (exact segment
   clearance, bounds, and curvature where the scenario bounds it), which alone sets ``feasible``.
 
 Facts about the OMPL 2.x nanobind bindings this module relies on
@@ -96,7 +96,7 @@ Where a plan runs (``metrics["isolation"]``)
 """
 from __future__ import annotations
 
-from . import methods  # noqa: F401  registers the methods
+from . import methods
 from .isolation import _CHILD_BOOT, _child_main  # noqa: F401  (the child interpreter's entry point)
 from .options import CURVED_PLANNERS, PLANNERS, OMPLOptions
 from .solve import solve_ompl

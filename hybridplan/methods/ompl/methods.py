@@ -1,4 +1,4 @@
-"""The registered OMPL methods: options checks, isolation, and the result through :func:`finish`."""
+"""The registered OMPL methods: options checks, isolation, and the result through :func:`certified_result`."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import inspect
 
 import numpy as np
 
-from ...assemble import finish
+from ...certified_result import certified_result
 from ...errors import OptionsError
-from ...registry import register_method
+from ..registry import register_method
 from ...result import PlanResult, Status
 from ...scenario import Scenario
 from .isolation import _ChildStartError, _solve_in_process, _solve_isolated, _where
@@ -43,7 +43,7 @@ def _run(planner: str, scenario: Scenario, options: OMPLOptions, *, seed, time_l
     base_metrics = {"motion_check": "exact-arcs" if curved else options.motion_check, "isolation": where, "isolation_reason": reason}
     if "error" in out:
         timings = {"worker_startup": out["wall"]} if spawned else {}
-        return finish(
+        return certified_result(
             scenario, planner, status=Status.FAILED, message=out["error"], timings=timings, seed=seed,
             options=options, metrics={**base_metrics, "time_to_first_solution": None},
             history={"time": [], "best_cost": []},
@@ -70,18 +70,18 @@ def _run(planner: str, scenario: Scenario, options: OMPLOptions, *, seed, time_l
                     extra["poses"] = poses
                 else:  # the result type has no poses field (yet): carried in the metrics
                     metrics["poses"] = np.asarray(poses, dtype=float).tolist()
-        return finish(
+        return certified_result(
             scenario, planner, path=out["path"], message=message, timings=timings,
             history=out["history"], seed=seed, options=options, metrics=metrics, **extra,
         )
     status = Status.TIMEOUT if out["ompl_status"] in ("Timeout", "Approximate solution") else Status.FAILED
-    return finish(
+    return certified_result(
         scenario, planner, status=status, message=f"{out['message']}; no exact solution within {budget:g} s",
         timings=timings, history=out["history"], seed=seed, options=options, metrics=metrics,
     )
 
 
-_FINISH_TAKES_POSES = "poses" in inspect.signature(finish).parameters
+_FINISH_TAKES_POSES = "poses" in inspect.signature(certified_result).parameters
 
 
 def _curved_message(planner: str, scenario: Scenario, m: dict) -> str:

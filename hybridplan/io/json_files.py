@@ -6,10 +6,50 @@ import json
 from pathlib import Path
 from typing import Any, Mapping
 
-from .errors import ScenarioError
-from .scenario import Scenario
+from ..errors import ScenarioError
+from ..scenario import Scenario, check_header
 
-__all__ = ["load_scenario", "save_scenario", "save_result", "load_result", "as_scenario"]
+__all__ = ["load_scenario", "scenario_from_dict", "save_scenario", "save_result", "load_result", "as_scenario"]
+
+
+def scenario_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = None) -> Scenario:
+    """A :class:`Scenario` from the JSON object of ``formats.md``, reading the map files it names.
+
+    Each ``occupancy_grid`` obstacle's ``map`` (a ROS map_server YAML or a MovingAI ``.map``) is read
+    relative to ``base_dir`` (the scenario file's folder); the path is kept as written, so
+    :meth:`Scenario.to_dict` writes it back unchanged. Without a ``base_dir``, a relative ``map`` is
+    an error unless the entry carries ``resolved_map``, the absolute path
+    :meth:`~hybridplan.geometry.occupancy.OccupancyGrid.to_dict` adds (so
+    ``scenario_from_dict(s.to_dict())`` round-trips). Everything else is
+    :meth:`Scenario.from_dict`'s, which reads no files.
+    """
+    check_header(data)  # a malformed scenario is reported before any map is read
+    base = Path(base_dir) if base_dir is not None else None
+    obstacles = [_read_grid(o, f"obstacles[{i}]", base)
+                 if isinstance(o, Mapping) and o.get("type") == "occupancy_grid" else o
+                 for i, o in enumerate(data["obstacles"])]
+    scenario = Scenario.from_dict({**data, "obstacles": obstacles})
+    return scenario.replace(source=base / "scenario.json") if base is not None else scenario
+
+
+def _read_grid(spec: Mapping, key: str, base_dir: Path | None):
+    from .maps import load_map
+
+    if "map" not in spec:
+        raise ScenarioError(f"{key}.map", "a map file path (required for an occupancy_grid)", None, detail="missing key")
+    raw = spec["map"]
+    if not isinstance(raw, (str, Path)) or not str(raw):
+        raise ScenarioError(f"{key}.map", "a map file path (string)", raw)
+    path = Path(raw)
+    if not path.is_absolute():
+        resolved = spec.get("resolved_map")
+        if base_dir is None and isinstance(resolved, str) and Path(resolved).is_absolute() and Path(resolved).is_file():
+            return load_map(Path(resolved), f"{key}.map", source=str(raw))
+        if base_dir is None:
+            raise ScenarioError(f"{key}.map", "an absolute path (the scenario has no folder to resolve a relative one)",
+                                str(raw), detail="load the scenario from a file or pass base_dir")
+        path = base_dir / path
+    return load_map(path, f"{key}.map", source=str(raw))
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -24,7 +64,7 @@ def load_scenario(path: str | Path) -> Scenario:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ScenarioError("scenario", "valid JSON", str(path), detail=f"line {exc.lineno}: {exc.msg}") from None
-    scen = Scenario.from_dict(data, base_dir=path.parent)
+    scen = scenario_from_dict(data, base_dir=path.parent)
     return scen.replace(source=path)
 
 
@@ -52,7 +92,7 @@ def load_result(path: str | Path) -> dict:
 
 
 def _poses(raw: Any) -> list[list[float]]:
-    from .errors import HybridPlanError
+    from ..errors import HybridPlanError
 
     if not isinstance(raw, list):
         raise HybridPlanError("poses", "a list of [x, y, yaw]", raw)
@@ -70,9 +110,9 @@ def as_scenario(obj: Any) -> Scenario:
     if isinstance(obj, Scenario):
         return obj
     if isinstance(obj, Mapping):
-        return Scenario.from_dict(obj)
+        return scenario_from_dict(obj)
     if isinstance(obj, (str, Path)):
-        from .builtins import builtin_names, load_builtin
+        from ..datasets.builtin import builtin_names, load_builtin
 
         p = Path(obj)
         if isinstance(obj, str) and obj in builtin_names():

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..world import Circle, Polygon
+from ...world import Circle, Polygon
 
 # ------------------------------------------------------------------------------------------------
 # result

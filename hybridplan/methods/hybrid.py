@@ -1,9 +1,9 @@
 """Method ``hybrid`` (the default): global search, candidate routes, corridor refinement, one certificate.
 
 1. **Global search.** The seed method's PSO over B-spline control points
-   (:func:`hybridplan.global_search.search`), as published.
+   (:func:`hybridplan.methods.swarm.search`), as published.
 2. **Routes.** Free polylines from start to goal, each a homotopy class: the exact tangent-graph
-   route (:mod:`hybridplan.oracle`, which also proves a walled-off goal unreachable), and the
+   route (:mod:`hybridplan.search.oracle`, which also proves a walled-off goal unreachable), and the
    PSO's own route when its curve is certified and it goes round the obstacles another way
    (:mod:`hybridplan.search.routes`). The shortest comes first.
 3. **Corridor refinement.** Each route becomes a cubic B-spline whose every iterate is collision-free
@@ -15,8 +15,8 @@
    the certified exact route itself is returned (tangent segments and arcs: G1, feasible when no
    curvature bound is set) and the message says so.
 
-Every candidate is certified once, by :func:`hybridplan.assemble.finish`; the winner's result is
-returned as it is. Worlds with occupancy grids go through :func:`hybridplan.hybrid_nlp.run_nlp_hybrid`
+Every candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's result is
+returned as it is. Worlds with occupancy grids go through :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid`
 (lattice route, IPOPT refinement with the grid's smooth distance field).
 """
 
@@ -28,16 +28,16 @@ from typing import Any
 
 import numpy as np
 
-from .assemble import finish
-from .grid_search import grid_search
+from ..certified_result import certified_result
+from ..search.lattice import grid_search
 from .hybrid_nlp import _UNREACHABLE, global_stage, run_nlp_hybrid
 from .hybrid_options import HybridOptions
 from .registry import coerce_options, register_method
-from .result import PlanResult, Status
-from .scenario import Scenario
-from .search.corridor_refine import corridor_refine
-from .search.homotopy import homotopy_signature
-from .search.routes import dubins_route, exact_route, heading_legs, taut_route
+from ..result import PlanResult, Status
+from ..scenario import Scenario
+from ..search.corridor_refine import corridor_refine
+from ..search.homotopy import homotopy_signature
+from ..search.routes import dubins_route, exact_route, heading_legs, taut_route
 
 __all__ = ["run_hybrid"]
 
@@ -46,7 +46,7 @@ __all__ = ["run_hybrid"]
 
 def _core_route(scenario: Scenario):
     """The exact route (or the lattice route on grids): ``(polyline or None, oracle or None, status)``."""
-    from .oracle import cached_shortest_path, supports
+    from ..search.oracle import cached_shortest_path, supports
 
     if supports(scenario):
         orc = cached_shortest_path(scenario)
@@ -58,13 +58,13 @@ def _core_route(scenario: Scenario):
 def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
                    deadline: float | None) -> PlanResult:
     """IPOPT (curvature bound, headings) warm-started from a route."""
-    from .search.refine import refine
+    from ..search.refine import refine
 
     hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
     ropts = dataclasses.replace(options.refine, start_heading=hs, goal_heading=hg)
     out = refine(scenario, route, ropts, deadline=deadline)
     t1 = time.perf_counter()
-    res = finish(scenario, "hybrid", curve=out.curve,
+    res = certified_result(scenario, "hybrid", curve=out.curve,
                  message=f"{name} route refined by IPOPT with the curvature bound and headings ({out.ipopt_status})",
                  timings={"nlp_build": out.timings.get("nlp_build", 0.0), "solve": out.timings.get("solve", 0.0)},
                  metrics={"route": name, "ipopt_iterations": out.ipopt_iterations, "ipopt_status": out.ipopt_status,
@@ -121,7 +121,7 @@ def _routes(scenario: Scenario, pso_res: PlanResult):
     (:func:`~hybridplan.search.routes.heading_legs`) and the exact or lattice route runs between
     the legs' ends; ``hold`` says which end tangents the refinement must keep.
     """
-    from .oracle import cached_shortest_path, supports
+    from ..search.oracle import cached_shortest_path, supports
 
     hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
     inner, pre, post, hold = scenario, [], [], (False, False)
@@ -174,7 +174,7 @@ def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, option
                         deadline: float | None, hold: tuple[bool, bool] = (False, False)) -> tuple[PlanResult, Any]:
     out = corridor_refine(scenario, route, options.corridor, deadline=deadline, hold_ends=hold)
     t1 = time.perf_counter()
-    res = finish(scenario, "hybrid", curve=out.curve, message=f"{name} route refined in its corridor ({out.message})",
+    res = certified_result(scenario, "hybrid", curve=out.curve, message=f"{name} route refined in its corridor ({out.message})",
                  timings={"corridor": out.seconds},
                  metrics={"route": name, "corridor_status": out.status, "qp_iterations": out.iterations,
                           "n_control_points": out.n_control_points},
@@ -185,7 +185,7 @@ def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, option
 
 def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOptions, deadline: float | None) -> PlanResult:
     """IPOPT with the curvature bound, warm-started from a corridor curve; the certified result or ``res``."""
-    from .search.refine import refine
+    from ..search.refine import refine
 
     ropts = options.refine
     hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
@@ -196,7 +196,7 @@ def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOption
         res.metrics["curvature_polish"] = f"not certified ({out.message})"
         return res
     t1 = time.perf_counter()
-    pol = finish(scenario, "hybrid", curve=out.curve,
+    pol = certified_result(scenario, "hybrid", curve=out.curve,
                  message=f"{res.metrics['route']} route refined in its corridor, then IPOPT with the curvature "
                          f"bound ({out.ipopt_status})",
                  timings={**res.timings, "nlp_build": out.timings.get("nlp_build", 0.0),
@@ -229,11 +229,11 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     routes, verdict, why_unreachable, orc, hold, why_not = _routes(scenario, pso_res)
     timings["graph"] = time.perf_counter() - t1
     if verdict == "unreachable":
-        return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE, message=why_unreachable,
+        return certified_result(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE, message=why_unreachable,
                       timings=timings, metrics={**base_metrics, "route": None},
                       history={"best_cost": s.history.get("best_cost", [])}, **common)
     if why_not:
-        return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.FAILED, message=why_not,
+        return certified_result(scenario, "hybrid", curve=pso_res.curve, status=Status.FAILED, message=why_not,
                       timings=timings, metrics={**base_metrics, "route": None},
                       history={"best_cost": s.history.get("best_cost", [])}, **common)
 
@@ -262,7 +262,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
             timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
     history = {"best_cost": list(s.history.get("best_cost", []))}
     if certified and pso_res.feasible and pso_res.length < min(r.length for r in certified):
-        return finish(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
+        return certified_result(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
                       message=f"every refined route is longer than the certified PSO path "
                               f"({min(r.length for r in certified):.6g} > {pso_res.length:.6g}); returning the PSO path",
                       metrics={**base_metrics, "route": "pso-curve", "ipopt_iterations": 0}, **common)
@@ -279,7 +279,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         return best
     if pso_res.feasible:
         why = candidates[0].message if candidates else "no route was refined"
-        return finish(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
+        return certified_result(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
                       message=f"no refined route was certified ({why}); returning the certified PSO path",
                       metrics={**base_metrics, "route": "pso-curve", "ipopt_iterations": 0}, **common)
     if orc is None:
@@ -288,7 +288,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
                               time_limit=None if deadline is None else max(deadline - time.perf_counter(), 1e-3),
                               callback=callback)
     if orc.solved and scenario.max_curvature is None:
-        from .reference import GraphOptions, run_graph
+        from .graph import GraphOptions, run_graph
 
         g = run_graph(scenario, GraphOptions())
         if g.feasible:
@@ -301,7 +301,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
                                        stages={"pso": pso_res}, history=history)
     timed_out = deadline is not None and time.perf_counter() >= deadline
     shown = candidates[0] if candidates else pso_res
-    return finish(scenario, "hybrid", curve=shown.curve, timings=timings, history=history,
+    return certified_result(scenario, "hybrid", curve=shown.curve, timings=timings, history=history,
                   status=Status.TIMEOUT if timed_out else None,
                   message=f"no certified path found ({shown.message})",
                   metrics={**base_metrics, "route": None, "ipopt_iterations": 0}, **common)

@@ -3,7 +3,7 @@
 A particle is the ``n_free`` free points of a path ``[start, free..., goal]`` (flattened to
 ``2 * n_free`` coordinates, each inside the world's bounds). The whole swarm's paths are sampled in
 one matrix product with the family's cached basis matrix and scored by
-:func:`hybridplan.cost.seed_cost`.
+:func:`hybridplan.search.cost.seed_cost`.
 
 Methods registered here: ``pso`` (clamped B-spline, global-best PSO: the seed's settings),
 ``pso-bezier`` (composite C1 cubic Bezier through the points), ``pso-spline`` (interpolating cubic
@@ -18,15 +18,15 @@ from typing import Mapping
 
 import numpy as np
 
-from .assemble import finish
-from .cost import DEFAULT_BETA, seed_cost, seed_cost_xy
-from .curves import CURVE_KINDS, CurveFamily, curve_family
-from .errors import OptionsError
-from .pso import PSOOptions, pso
+from ..certified_result import certified_result
+from ..search.cost import DEFAULT_BETA, seed_cost, seed_cost_xy
+from ..curves import CURVE_KINDS, CurveFamily, curve_family
+from ..errors import OptionsError
+from ..search.pso import PSOOptions, pso
 from .registry import coerce_options, register_method
-from .validation import check_float, check_int
-from .result import PlanResult, Status
-from .scenario import Scenario
+from ..validation import check_float, check_int
+from ..result import PlanResult, Status
+from ..scenario import Scenario
 
 __all__ = ["SeedPlannerOptions", "SearchOutcome", "search", "run_pso"]
 
@@ -192,11 +192,11 @@ def search(
 
 
 def outcome_result(scenario: Scenario, method: str, options: SeedPlannerOptions, seed: int, s: SearchOutcome) -> PlanResult:
-    """The :class:`PlanResult` of a search outcome (certified by :func:`hybridplan.assemble.finish`)."""
+    """The :class:`PlanResult` of a search outcome (certified by :func:`hybridplan.certified_result.certified_result`)."""
     t1 = time.perf_counter()
     curve = s.family.curve(s.best_points)
     status = Status.TIMEOUT if s.stop_reason == "time_limit" and s.best_violation > 0 else None
-    result = finish(
+    result = certified_result(
         scenario,
         method,
         curve=curve,

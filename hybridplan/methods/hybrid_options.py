@@ -7,12 +7,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import OptionsError
-from .global_search import SeedPlannerOptions
+from ..errors import OptionsError
+from .swarm import SeedPlannerOptions
 from .registry import coerce_options
-from .search.corridor_refine import CorridorOptions
-from .search.refine import RefineOptions
-from .validation import check_float
+from ..search.corridor_refine import CorridorOptions
+from ..search.refine import RefineOptions
+from ..validation import check_float
 
 __all__ = ["HybridOptions", "RefineMethodOptions", "GraphRefineOptions", "PSO_TIME_SHARE"]
 
@@ -30,7 +30,7 @@ def _coerce(value: Any, typ: type, name: str):
 
 @dataclass(frozen=True)
 class HybridOptions:
-    """Options of method ``hybrid`` (:mod:`hybridplan.hybrid_method`).
+    """Options of method ``hybrid`` (:mod:`hybridplan.methods.hybrid`).
 
     Attributes
     ----------
@@ -55,7 +55,7 @@ class HybridOptions:
         refines the exact tangent-graph path instead on circle and polygon worlds (the oracle also
         proves a walled-off goal unreachable at once), and on worlds with occupancy grids (which
         the oracle does not support) the shortcut lattice path of
-        :func:`hybridplan.grid_search.grid_search`; that search proves a goal unreachable only when
+        :func:`hybridplan.search.lattice.grid_search`; that search proves a goal unreachable only when
         start and goal are separated even in its over-approximation of the free space, and
         otherwise reports "no path found on the search grid" (the result is then ``APPROXIMATE`` or
         ``FAILED``, never ``INFEASIBLE``). ``"none"`` refines the colliding PSO path and hopes.

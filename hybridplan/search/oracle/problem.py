@@ -7,7 +7,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..world import point_segment_distance, segments_intersect
+from ...world import point_segment_distance, segments_intersect
 from .geometry import _KEY, _TWO_PI, _Grid, _circle_segment_angles, _cross, _unit
 
 # ------------------------------------------------------------------------------------------------
@@ -405,8 +405,8 @@ def prepare(scenario, tol):
     (:meth:`_Problem.build_arc_runs`), ``point_ok`` (whether each point-disk is free) and ``usable``
     (whether each disk has a free tangent point at all).
     """
-    from ..errors import ScenarioError
-    from ..world import Circle, Polygon
+    from ...errors import ScenarioError
+    from ...world import Circle, Polygon
     from .result import OracleResult
 
     for k, o in enumerate(scenario.world.obstacles):

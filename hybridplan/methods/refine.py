@@ -3,14 +3,14 @@
 ``refine``
     Refinement of a user-supplied curve (or of the straight line start -> goal).
 ``graph+refine``
-    Refinement of the exact oracle's shortest path (:mod:`hybridplan.oracle`): a spline fitted to
+    Refinement of the exact oracle's shortest path (:mod:`hybridplan.search.oracle`): a spline fitted to
     the polyline of tangent segments and arcs, then smoothed and certified. With a curvature bound
     this is the oracle's homotopy class made drivable. On worlds the oracle does not support
     (occupancy grids, also mixed with circles and polygons) the lattice search of
-    :mod:`hybridplan.grid_search` gives the path instead (a warm start, not an optimum).
+    :mod:`hybridplan.search.lattice` gives the path instead (a warm start, not an optimum).
 
-The default method ``hybrid`` lives in :mod:`hybridplan.hybrid_method`, its options in
-:mod:`hybridplan.hybrid_options` and its IPOPT fallback in :mod:`hybridplan.hybrid_nlp`; their
+The default method ``hybrid`` lives in :mod:`hybridplan.methods.hybrid`, its options in
+:mod:`hybridplan.methods.hybrid_options` and its IPOPT fallback in :mod:`hybridplan.methods.hybrid_nlp`; their
 names are re-exported here for existing callers.
 """
 
@@ -21,15 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from .assemble import finish
-from .curves import BSplineCurve
+from ..certified_result import certified_result
+from ..curves import BSplineCurve
 from .hybrid_nlp import _oracle_verdict, _refine_result, run_nlp_hybrid
 from .hybrid_options import PSO_TIME_SHARE, GraphRefineOptions, HybridOptions, RefineMethodOptions
 from .registry import coerce_options, register_method
-from .result import PlanResult, Status
-from .scenario import Scenario
-from .search.homotopy import distinct_candidates, homotopy_signature
-from .search.refine import refine
+from ..result import PlanResult, Status
+from ..scenario import Scenario
+from ..search.homotopy import distinct_candidates, homotopy_signature
+from ..search.refine import refine
 
 __all__ = [
     "HybridOptions",
@@ -82,7 +82,7 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
     """Run method ``graph+refine``: the oracle's shortest path, fitted and refined.
 
     On worlds the oracle does not support (occupancy grids) the shortcut lattice path of
-    :func:`hybridplan.grid_search.grid_search` is refined instead; ``INFEASIBLE`` only when that
+    :func:`hybridplan.search.lattice.grid_search` is refined instead; ``INFEASIBLE`` only when that
     search proves the goal unreachable, ``FAILED`` when it merely finds no path on its lattice.
 
     Parameters
@@ -97,9 +97,9 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     try:
-        from .oracle import shortest_path, supports
+        from ..search.oracle import shortest_path, supports
     except ImportError:
-        return finish(scenario, "graph+refine", status=Status.FAILED, message="the oracle is not available",
+        return certified_result(scenario, "graph+refine", status=Status.FAILED, message="the oracle is not available",
                       options=options)
     if not supports(scenario):
         return _grid_graph_refine(scenario, options, t0, deadline)
@@ -107,9 +107,9 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
     t_graph = time.perf_counter() - t0
     if orc.status != "solved":
         status = Status.INFEASIBLE if orc.status == "unreachable" else Status.INVALID_QUERY
-        return finish(scenario, "graph+refine", status=status, message=f"oracle: {orc.message}",
+        return certified_result(scenario, "graph+refine", status=status, message=f"oracle: {orc.message}",
                       timings={"graph": t_graph}, options=options)
-    graph_res = finish(scenario, "graph", path=orc.path, message=orc.message, timings={"graph": t_graph})
+    graph_res = certified_result(scenario, "graph", path=orc.path, message=orc.message, timings={"graph": t_graph})
     out = refine(scenario, np.asarray(orc.path), options.refine, deadline=deadline)
     status = Status.TIMEOUT if (not out.certified and deadline is not None and time.perf_counter() >= deadline) else None
     res = _refine_result(scenario, "graph+refine", out, options, extra_timings={"graph": t_graph}, status=status,
@@ -121,16 +121,16 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
 
 def _grid_graph_refine(scenario: Scenario, options: GraphRefineOptions, t0: float, deadline: float | None) -> PlanResult:
     """``graph+refine`` on a world with occupancy grids: the grid search's path, refined."""
-    from .grid_search import grid_search
+    from ..search.lattice import grid_search
 
     gs = grid_search(scenario)
     t_graph = time.perf_counter() - t0
     metrics = {"graph_cell_size": gs.cell_size, "graph_margin": gs.margin, "graph_nodes": gs.n_nodes}
     if not gs.solved:
         status = Status.INFEASIBLE if gs.status == "unreachable" else Status.FAILED
-        return finish(scenario, "graph+refine", status=status, message=f"grid search: {gs.message}",
+        return certified_result(scenario, "graph+refine", status=status, message=f"grid search: {gs.message}",
                       timings={"graph": t_graph}, options=options, metrics=metrics)
-    graph_res = finish(scenario, "graph", path=gs.path, message=gs.message, timings={"graph": t_graph})
+    graph_res = certified_result(scenario, "graph", path=gs.path, message=gs.message, timings={"graph": t_graph})
     out = refine(scenario, np.asarray(gs.path), options.refine, deadline=deadline)
     status = Status.TIMEOUT if (not out.certified and deadline is not None and time.perf_counter() >= deadline) else None
     res = _refine_result(scenario, "graph+refine", out, options, extra_timings={"graph": t_graph}, status=status,

@@ -6,6 +6,7 @@ import dataclasses
 import threading
 import time
 
+from ...io import scenario_from_dict
 from ...scenario import Scenario
 from .options import OMPLOptions
 
@@ -13,7 +14,7 @@ from .options import OMPLOptions
 _CHILD_BOOT = (
     "import pickle, sys\n"
     "sys.path[:] = pickle.load(sys.stdin.buffer)\n"
-    "from hybridplan.baselines.ompl import _child_main\n"
+    "from hybridplan.methods.ompl import _child_main\n"
     "_child_main()\n"
 )
 
@@ -42,7 +43,7 @@ def _child_main() -> None:
         from . import solve_ompl
 
         t_load = time.perf_counter()
-        scenario = Scenario.from_dict(scenario_dict)  # reads the map files again, before any planning
+        scenario = scenario_from_dict(scenario_dict)  # reads the map files again, before any planning
         load = time.perf_counter() - t_load
         out = solve_ompl(planner, scenario, OMPLOptions(**options_dict), seed, budget)
         out.setdefault("timings", {})["map_load"] = load
@@ -106,7 +107,7 @@ def _solve_in_process(planner: str, scenario: Scenario, options: OMPLOptions, se
 
     def target() -> None:
         try:
-            from . import solve_ompl  # looked up on the package (tests replace it there)
+            from . import solve_ompl
 
             box["out"] = solve_ompl(planner, scenario, options, seed, budget, on_progress=callback)
         except Exception as exc:  # an OMPL binding error is a solver failure, not an input error

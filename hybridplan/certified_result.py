@@ -17,7 +17,7 @@ from .metrics import path_metrics, polyline_length
 from .result import PlanResult, Status
 from .scenario import Scenario
 
-__all__ = ["finish", "dense_path", "empty_result", "MIN_CURVE_SAMPLES"]
+__all__ = ["certified_result", "dense_path", "empty_result", "MIN_CURVE_SAMPLES"]
 
 #: fewest points in the ``path`` of a curve method (formats.md asks for at least 200)
 MIN_CURVE_SAMPLES = 200
@@ -82,7 +82,7 @@ def _combine(curve_cert: Certificate, poly_cert: Certificate) -> Certificate:
     return curve_cert
 
 
-def finish(
+def certified_result(
     scenario: Scenario,
     method: str,
     *,
@@ -182,4 +182,4 @@ def finish(
 
 def empty_result(scenario: Scenario, method: str, status: Status, message: str, **kw) -> PlanResult:
     """A result with no path (every key of the result format present)."""
-    return finish(scenario, method, status=status, message=message, **kw)
+    return certified_result(scenario, method, status=status, message=message, **kw)

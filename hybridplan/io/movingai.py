@@ -1,4 +1,4 @@
-"""MovingAI ``.scen`` benchmark queries as scenarios (their maps are read by :mod:`hybridplan.maps_io`).
+"""MovingAI ``.scen`` benchmark queries as scenarios (their maps are read by :mod:`hybridplan.io.maps`).
 
 Kept apart from the map readers so that reading a map never needs :class:`~hybridplan.scenario.Scenario`
 (which itself reads the maps its dict names).
@@ -11,11 +11,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import ScenarioError
-from .geometry.occupancy import OccupancyGrid
-from .maps_io import MOVINGAI_REFERENCE_KIND, _text_lines, load_movingai_map
-from .scenario import Scenario
-from .world import World
+from ..errors import ScenarioError
+from ..geometry.occupancy import OccupancyGrid
+from .maps import MOVINGAI_REFERENCE_KIND, _text_lines, load_movingai_map
+from ..scenario import Scenario
+from ..world import World
 
 __all__ = ["MovingAIQuery", "load_movingai_scen"]
 

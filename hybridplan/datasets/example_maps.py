@@ -2,16 +2,15 @@
 
 Each is a scenario JSON next to its ROS map_server map (YAML + PNG), made by ``scripts/make_maps.py``.
 
-A subpackage rather than ``datasets/maps.py`` only because ``tests/test_families.py`` requires every
-``datasets/*.py`` (the world-family generators) to import nothing but numpy, math and the problem
-layer; this loader reads files (``importlib.resources``, :func:`hybridplan.io.load_scenario`).
+Unlike the world-family generators beside it (which import nothing but numpy, math and the
+problem layer), this loader reads files (``importlib.resources``, :func:`hybridplan.io.load_scenario`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ...errors import ScenarioError
+from ..errors import ScenarioError
 
 __all__ = ["example_map_names", "load_example"]
 
@@ -34,7 +33,7 @@ def load_example(name: str):
     """The example grid scenario ``name`` (see :func:`example_map_names`) as a :class:`Scenario`."""
     from importlib import resources
 
-    from ...io import load_scenario
+    from ..io.json_files import load_scenario
 
     if name not in example_map_names():
         raise ScenarioError("scenario", f"one of the example maps {list(example_map_names())}", name)

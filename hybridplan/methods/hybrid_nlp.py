@@ -1,12 +1,12 @@
 """The IPOPT hybrid: PSO, then the sampled-constraint NLP refinement (:mod:`hybridplan.search.refine`).
 
-The default method ``hybrid`` (:mod:`hybridplan.hybrid_method`) uses :func:`run_nlp_hybrid` as its
+The default method ``hybrid`` (:mod:`hybridplan.methods.hybrid`) uses :func:`run_nlp_hybrid` as its
 fallback on worlds with occupancy grids when no corridor curve is certified: PSO over a few
 B-spline control points finds a homotopy class, IPOPT refines it on a finer spline (the best of
 ``multistart`` classes), the exact tangent-graph or lattice path seeds it when the PSO path is not
 certified, and the result is certified. If the refinement fails or comes back longer than the
 certified PSO path, the PSO path is returned (the message says so). The helpers here also serve
-the methods ``refine`` and ``graph+refine`` (:mod:`hybridplan.hybrid`).
+the methods ``refine`` and ``graph+refine`` (:mod:`hybridplan.methods.refine`).
 """
 
 from __future__ import annotations
@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from .assemble import finish
-from .global_search import outcome_result, search
+from ..certified_result import certified_result
+from .swarm import outcome_result, search
 from .hybrid_options import PSO_TIME_SHARE, HybridOptions
 from .registry import coerce_options
-from .result import PlanResult, Status
-from .scenario import Scenario
-from .search.homotopy import distinct_candidates
-from .search.refine import RefineOutcome, refine
+from ..result import PlanResult, Status
+from ..scenario import Scenario
+from ..search.homotopy import distinct_candidates
+from ..search.refine import RefineOutcome, refine
 
 __all__ = ["run_nlp_hybrid", "global_stage"]
 
@@ -32,7 +32,7 @@ __all__ = ["run_nlp_hybrid", "global_stage"]
 def global_stage(scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None, callback):
     """The seed method's PSO as a hybrid's first stage: ``(deadline, search outcome, its PlanResult)``.
 
-    Of a ``time_limit`` the PSO may use :data:`~hybridplan.hybrid_options.PSO_TIME_SHARE`; the
+    Of a ``time_limit`` the PSO may use :data:`~hybridplan.methods.hybrid_options.PSO_TIME_SHARE`; the
     deadline is a ``time.perf_counter()`` value (``None`` without a limit).
     """
     t0 = time.perf_counter()
@@ -66,7 +66,7 @@ def _refine_timings(out: RefineOutcome) -> dict[str, float]:
 
 def _oracle_verdict(scenario: Scenario) -> str | None:
     """``"unreachable"`` (or another unsolved status) when the exact oracle proves it, else ``None``."""
-    from .oracle import cached_shortest_path, supports
+    from ..search.oracle import cached_shortest_path, supports
 
     if not supports(scenario):
         return None
@@ -78,13 +78,13 @@ def _graph_warm_start(scenario: Scenario) -> tuple[np.ndarray | None, float, str
     """The oracle's shortest path as a warm start: ``(polyline or None, seconds, status if unsolved)``.
 
     Worlds the oracle does not support (occupancy grids) get the shortcut lattice path of
-    :func:`~hybridplan.grid_search.grid_search`; its status ``"unreachable"`` is a proof,
+    :func:`~hybridplan.search.lattice.grid_search`; its status ``"unreachable"`` is a proof,
     ``"not_found"`` is not.
     """
-    from .oracle import cached_shortest_path, supports
+    from ..search.oracle import cached_shortest_path, supports
 
     if not supports(scenario):
-        from .grid_search import grid_search
+        from ..search.lattice import grid_search
 
         gs = grid_search(scenario)
         return (np.asarray(gs.path) if gs.solved else None), gs.seconds, (None if gs.solved else gs.status)
@@ -105,7 +105,7 @@ _UNREACHABLE = {
 
 
 def _supported(scenario: Scenario) -> bool:
-    from .oracle import supports
+    from ..search.oracle import supports
 
     return bool(supports(scenario))
 
@@ -118,7 +118,7 @@ def _route_gap(scenario: Scenario, outs: list[RefineOutcome], options: HybridOpt
     certified = [o.length for o in outs if o.certified]
     if not certified:
         return None
-    from .oracle import cached_shortest_path
+    from ..search.oracle import cached_shortest_path
 
     opt = cached_shortest_path(scenario)
     if not opt.solved:
@@ -133,11 +133,11 @@ def _refine_result(scenario: Scenario, method: str, out: RefineOutcome, options,
     timings = dict(extra_timings or {})
     timings.update(_refine_timings(out))
     if out.curve is None:
-        return finish(scenario, method, status=status or Status.FAILED, message=message or out.message,
+        return certified_result(scenario, method, status=status or Status.FAILED, message=message or out.message,
                       timings=timings, options=options, metrics=_refine_metrics(out),
                       history={"refine": out.history})
     t1 = time.perf_counter()
-    res = finish(scenario, method, curve=out.curve, status=status, message=message or out.message,
+    res = certified_result(scenario, method, curve=out.curve, status=status, message=message or out.message,
                  timings=timings, options=options, metrics=_refine_metrics(out), history={"refine": out.history})
     res.timings["certify"] = res.timings.get("certify", 0.0) + time.perf_counter() - t1
     return res
@@ -152,7 +152,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
                    callback=None) -> PlanResult:
     """PSO -> sampled-constraint NLP refinement (best of ``multistart`` homotopy classes) -> certify.
 
-    The default method ``hybrid`` (:mod:`hybridplan.hybrid_method`) uses this on worlds with
+    The default method ``hybrid`` (:mod:`hybridplan.methods.hybrid`) uses this on worlds with
     occupancy grids, whose cells the corridor refinement does not separate yet.
 
     Parameters
@@ -178,7 +178,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
     if options.fallback == "graph" and not pso_res.feasible:
         graph_path, t_graph, verdict = _graph_warm_start(scenario)
         if verdict == "unreachable":
-            return finish(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE,
+            return certified_result(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE,
                           message=_UNREACHABLE[_supported(scenario)],
                           timings={"pso": s.seconds, "graph": t_graph}, history={"best_cost": s.history.get("best_cost", [])},
                           seed=seed, options=options, stages={"pso": pso_res},
@@ -243,7 +243,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
                    f"(IPOPT {best.ipopt_status}, {best.rounds} round(s))")
         if len(cands) > 1:
             msg += f"; best of {len(certified)} certified refinements of {len(cands)} homotopy classes"
-        final = finish(scenario, "hybrid", curve=best.curve, message=msg, **common)
+        final = certified_result(scenario, "hybrid", curve=best.curve, message=msg, **common)
         final.timings["certify"] += time.perf_counter() - t1
         ref_stage = dataclasses.replace(
             final, method="refine", stages={}, message=best.message, seed=None,
@@ -257,7 +257,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
     if shown is not None:
         ref_stage = _refine_result(scenario, "refine", shown, options.refine)
     else:
-        ref_stage = finish(scenario, "refine", status=Status.TIMEOUT if timed_out else Status.FAILED,
+        ref_stage = certified_result(scenario, "refine", status=Status.TIMEOUT if timed_out else Status.FAILED,
                            message="no refinement ran (time limit)" if timed_out else "no refinement ran",
                            options=options.refine)
     stages = {"pso": pso_res, "refine": ref_stage}
@@ -268,7 +268,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
     else:
         why = "no refinement ran" + (" (time limit)" if timed_out else "")
     if pso_res.feasible:
-        final = finish(scenario, "hybrid", curve=pso_res.curve, message=f"{why}; returning the certified PSO path",
+        final = certified_result(scenario, "hybrid", curve=pso_res.curve, message=f"{why}; returning the certified PSO path",
                        stages=stages, **common)
         return final
     # neither stage is certified: report the better-looking uncertified curve, never as feasible
@@ -283,5 +283,5 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
     else:
         status, note = None, "no certified path found"
     curve = shown.curve if shown is not None and shown.curve is not None else pso_res.curve
-    return finish(scenario, "hybrid", curve=curve, status=status, message=f"{why}; {note}",
+    return certified_result(scenario, "hybrid", curve=curve, status=status, message=f"{why}; {note}",
                   stages=stages, **common)

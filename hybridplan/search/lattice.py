@@ -1,7 +1,7 @@
 """Shortest-path search on a lattice: the warm start of the refinement on occupancy-grid worlds.
 
 The PSO's three free control points cannot thread doors and aisles, and the exact oracle
-(:mod:`hybridplan.oracle`) handles circles and polygons only. :func:`grid_search` finds a route
+(:mod:`hybridplan.search.oracle`) handles circles and polygons only. :func:`grid_search` finds a route
 through any world (grids, circles, polygons, mixed) by Dijkstra's algorithm over a lattice of
 nodes, then pulls the node path taut into a short polyline. The result is a *warm start*, not an
 optimum: its length is that of a path on the lattice, shortcut.
@@ -48,10 +48,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .geometry.distance_field import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR
-from .geometry.occupancy import OccupancyGrid
-from .scenario import Scenario
-from .world import World
+from ..geometry.distance_field import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR
+from ..geometry.occupancy import OccupancyGrid
+from ..scenario import Scenario
+from ..world import World
 
 __all__ = ["GridSearchResult", "grid_search", "shortcut_polyline", "DEFAULT_MAX_NODES"]
 

@@ -11,12 +11,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from .assemble import finish
-from .errors import ScenarioError
+from ..certified_result import certified_result
+from ..errors import ScenarioError
 from .registry import register_method
-from .result import PlanResult, Status
-from .scenario import Scenario
-from .validation import check_float
+from ..result import PlanResult, Status
+from ..scenario import Scenario
+from ..validation import check_float
 
 __all__ = ["GraphOptions", "run_graph"]
 
@@ -49,11 +49,11 @@ _STATUS = {"unreachable": Status.INFEASIBLE, "start_blocked": Status.INVALID_QUE
 @register_method("graph", GraphOptions, randomised=False,
                  description="the exact shortest path (tangent graph of grown obstacles): segments and arcs")
 def run_graph(scenario: Scenario, options: GraphOptions, *, seed=None, time_limit=None, callback=None) -> PlanResult:
-    """Plan with the exact oracle (see :mod:`hybridplan.oracle`)."""
-    from .oracle import sample, shortest_path, supports
+    """Plan with the exact oracle (see :mod:`hybridplan.search.oracle`)."""
+    from ..search.oracle import sample, shortest_path, supports
 
     if not supports(scenario):
-        return finish(scenario, "graph", status=Status.FAILED, options=options,
+        return certified_result(scenario, "graph", status=Status.FAILED, options=options,
                       message="the exact oracle supports circle and polygon obstacles only")
     t0 = time.perf_counter()
     x0, y0, x1, y1 = scenario.world.bounds
@@ -65,8 +65,8 @@ def run_graph(scenario: Scenario, options: GraphOptions, *, seed=None, time_limi
     res = shortest_path(grown, max_angle_step=options.max_angle_step)
     seconds = time.perf_counter() - t0
     if not res.solved:
-        return finish(scenario, "graph", status=_STATUS.get(res.status, Status.FAILED), message=res.message,
+        return certified_result(scenario, "graph", status=_STATUS.get(res.status, Status.FAILED), message=res.message,
                       timings={"graph": seconds}, options=options)
     path = sample(res, options.max_angle_step, scenario=grown)
-    return finish(scenario, "graph", path=path, message=res.message, timings={"graph": seconds}, options=options,
+    return certified_result(scenario, "graph", path=path, message=res.message, timings={"graph": seconds}, options=options,
                   metrics={"exact_length": res.length, "graph_nodes": res.n_nodes, "graph_edges": res.n_edges})

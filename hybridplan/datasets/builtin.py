@@ -7,9 +7,9 @@ from importlib import resources
 
 import numpy as np
 
-from .errors import OptionsError, ScenarioError
-from .scenario import Scenario
-from .world import Circle, World
+from ..errors import OptionsError, ScenarioError
+from ..scenario import Scenario
+from ..world import Circle, World
 
 __all__ = ["builtin_names", "load_builtin", "builtin_json", "random_scenario"]
 

@@ -8,8 +8,7 @@ The registry is declarative: :data:`METHODS` names, for every method, its entry 
 the module of the method asked for (``plan(method="pso")`` loads neither the OMPL baselines nor
 the hybrid method's modules; the default method does not load the OMPL baselines), and the options
 type is resolved only when needed (:func:`options_type`). :func:`method_names` and names missing from the
-table load every method module (:mod:`hybridplan.methods`), so a module that registers methods
-without a table row still works.
+table load every method module named in the table.
 """
 
 from __future__ import annotations
@@ -19,24 +18,24 @@ import importlib
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from .errors import OptionsError, UnknownMethodError
+from ..errors import OptionsError, UnknownMethodError
 
 __all__ = ["Method", "METHODS", "register_method", "get_method", "method_names", "options_type",
            "coerce_options"]
 
-_OMPL = "hybridplan.baselines.ompl"
+_OMPL = "hybridplan.methods.ompl"
 
 #: method name -> (entry point "module:function", options type "module:Class"); importing the
 #: entry point's module registers the method (its ``register_method`` call)
 METHODS: dict[str, tuple[str, str]] = {
-    "hybrid": ("hybridplan.hybrid_method:run_hybrid", "hybridplan.hybrid_options:HybridOptions"),
-    "pso": ("hybridplan.global_search:run_pso", "hybridplan.global_search:SeedPlannerOptions"),
-    "pso-bezier": ("hybridplan.global_search:run_pso_bezier", "hybridplan.global_search:BezierPSOOptions"),
-    "pso-spline": ("hybridplan.global_search:run_pso_spline", "hybridplan.global_search:SplinePSOOptions"),
-    "dms-pso": ("hybridplan.global_search:run_dms_pso", "hybridplan.global_search:DMSPSOOptions"),
-    "graph": ("hybridplan.reference:run_graph", "hybridplan.reference:GraphOptions"),
-    "refine": ("hybridplan.hybrid:run_refine", "hybridplan.hybrid_options:RefineMethodOptions"),
-    "graph+refine": ("hybridplan.hybrid:run_graph_refine", "hybridplan.hybrid_options:GraphRefineOptions"),
+    "hybrid": ("hybridplan.methods.hybrid:run_hybrid", "hybridplan.methods.hybrid_options:HybridOptions"),
+    "pso": ("hybridplan.methods.swarm:run_pso", "hybridplan.methods.swarm:SeedPlannerOptions"),
+    "pso-bezier": ("hybridplan.methods.swarm:run_pso_bezier", "hybridplan.methods.swarm:BezierPSOOptions"),
+    "pso-spline": ("hybridplan.methods.swarm:run_pso_spline", "hybridplan.methods.swarm:SplinePSOOptions"),
+    "dms-pso": ("hybridplan.methods.swarm:run_dms_pso", "hybridplan.methods.swarm:DMSPSOOptions"),
+    "graph": ("hybridplan.methods.graph:run_graph", "hybridplan.methods.graph:GraphOptions"),
+    "refine": ("hybridplan.methods.refine:run_refine", "hybridplan.methods.hybrid_options:RefineMethodOptions"),
+    "graph+refine": ("hybridplan.methods.refine:run_graph_refine", "hybridplan.methods.hybrid_options:GraphRefineOptions"),
     **{name: (f"{_OMPL}.methods:run_{name}", f"{_OMPL}.options:OMPLOptions") for name in (
         "rrtstar", "informed_rrtstar", "bitstar", "prmstar", "rrtconnect",
         "rrtstar-dubins", "informed_rrtstar-dubins", "bitstar-dubins", "rrtconnect-dubins",
@@ -90,10 +89,9 @@ def _ensure_loaded() -> None:
     global _all_loaded
     if not _all_loaded:
         # by name, from the table (the method modules import this one to register; the registry
-        # never imports them statically), then any module that registers without a row
+        # never imports them statically)
         for module in dict.fromkeys(target.partition(":")[0] for target, _ in METHODS.values()):
             importlib.import_module(module)
-        importlib.import_module(f"{__package__}.methods")
         _all_loaded = True
 
 

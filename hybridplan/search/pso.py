@@ -14,8 +14,8 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import OptionsError
-from .validation import check_float, check_int
+from ..errors import OptionsError
+from ..validation import check_float, check_int
 
 __all__ = ["PSOOptions", "PSOOutcome", "pso", "PSO_VARIANTS"]
 

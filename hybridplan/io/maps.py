@@ -20,7 +20,7 @@ File formats
   ``T`` and ``W`` (water, which MovingAI robots cannot enter from land) are obstacles. Resolution 1,
   origin ``(0, 0)``; the file's first row is the top of the map, so MovingAI cell ``(x, y)`` (column
   ``x``, file row ``y`` counted downwards) has its centre at world ``(x + 0.5, H - y - 0.5)``.
-* MovingAI ``.scen`` (version 1) queries become scenarios in :mod:`hybridplan.movingai_scen`.
+* MovingAI ``.scen`` (version 1) queries become scenarios in :mod:`hybridplan.io.movingai`.
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
-from .geometry.occupancy import OccupancyGrid
+from ..errors import ScenarioError
+from ..geometry.occupancy import OccupancyGrid
 
 __all__ = [
     "MOVINGAI_REFERENCE_KIND",
@@ -47,7 +47,7 @@ __all__ = [
     "parse_map_yaml",
 ]
 
-#: ``Scenario.reference_kind`` of the scenarios :func:`hybridplan.movingai_scen.load_movingai_scen` makes
+#: ``Scenario.reference_kind`` of the scenarios :func:`hybridplan.io.movingai.load_movingai_scen` makes
 MOVINGAI_REFERENCE_KIND = "movingai 8-connected grid length"
 
 #: MovingAI terrain: passable characters (everything else listed in the format is an obstacle)

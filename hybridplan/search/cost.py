@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .world import World
+from ..world import World
 
 __all__ = ["CostTerms", "seed_cost", "seed_cost_xy", "DEFAULT_BETA"]
 

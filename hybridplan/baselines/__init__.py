@@ -1,1 +1,0 @@
-"""Baseline planners for comparison: the OMPL sampling-based planners (:mod:`hybridplan.baselines.ompl`)."""
