@@ -10,7 +10,7 @@ certificates, an exact shortest-path oracle, and OMPL's planners as baselines be
 Importing the package is cheap: the public names below are resolved on first use (PEP 562), so
 ``import hybridplan`` loads neither numpy nor scipy, and OMPL, matplotlib, Dask and casadi are
 only ever imported by the code that uses them (an OMPL method, a plot, a Dask executor, an IPOPT
-refinement). Submodules (``hp.planner``, ``hp.oracle``, ...) are imported on attribute access too.
+refinement). Submodules (``hp.planner``, ``hp.search``, ...) are imported on attribute access too.
 """
 
 from __future__ import annotations
@@ -20,32 +20,36 @@ from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
-#: public name -> the submodule defining it (imported on first access)
+#: public name -> the submodule defining it (imported on first access), by theme
 _LAZY = {
-    "builtin_names": "datasets.builtin", "load_builtin": "datasets.builtin", "random_scenario": "datasets.builtin",
-    "Certificate": "certify", "certify_curve": "certify", "certify_polyline": "certify",
-    "BSplineCurve": "curves", "curve_family": "curves",
-    "OccupancyGrid": "geometry.occupancy", "load_map": "io.maps", "save_ros_map": "io.maps",
-    "HybridPlanError": "errors", "OptionsError": "errors", "ScenarioError": "errors",
-    "UnknownMethodError": "errors",
-    "as_scenario": "io.json_files", "load_result": "io.json_files", "load_scenario": "io.json_files", "save_result": "io.json_files",
-    "save_scenario": "io.json_files",
-    "DEFAULT_METHOD": "planner", "optimal_length": "planner", "plan": "planner",
-    "PSOOptions": "search.pso",
-    "get_method": "methods.registry", "method_names": "methods.registry",
+    # planning and its answer
+    "plan": "planner", "DEFAULT_METHOD": "planner", "optimal_length": "planner",
     "PlanResult": "result", "Status": "result",
-    "Scenario": "scenario",
-    "Circle": "world", "Polygon": "world", "World": "world",
+    # the question: worlds and scenarios
+    "Scenario": "scenario", "World": "world", "Circle": "world", "Polygon": "world",
+    "OccupancyGrid": "geometry.occupancy", "BSplineCurve": "curves",
+    # certificates
+    "Certificate": "certify", "certify_curve": "certify", "certify_polyline": "certify",
+    # reading and writing
+    "load_scenario": "io.json_files", "save_scenario": "io.json_files", "scenario_from_dict": "io.json_files",
+    "load_result": "io.json_files", "save_result": "io.json_files",
+    "load_map": "io.maps", "save_ros_map": "io.maps",
+    # shipped worlds
+    "builtin_names": "datasets.builtin", "load_builtin": "datasets.builtin", "random_scenario": "datasets.builtin",
+    "family_names": "datasets.families", "family_scenario": "datasets.families",
+    # methods and the options type of each
+    "method_names": "methods.registry", "options_type": "methods.registry",
+    "HybridOptions": "methods.hybrid_options", "RefineMethodOptions": "methods.hybrid_options",
+    "GraphRefineOptions": "methods.hybrid_options",
+    "SeedPlannerOptions": "methods.swarm", "BezierPSOOptions": "methods.swarm", "SplinePSOOptions": "methods.swarm",
+    "DMSPSOOptions": "methods.swarm", "GraphOptions": "methods.graph", "OMPLOptions": "methods.ompl.options",
+    "PSOOptions": "search.pso", "RefineOptions": "search.refine.options", "CorridorOptions": "search.corridor_refine",
+    # errors
+    "HybridPlanError": "errors", "ScenarioError": "errors", "OptionsError": "errors",
+    "UnknownMethodError": "errors",
 }
 
-__all__ = [
-    "plan", "PlanResult", "Status", "Scenario", "World", "Circle", "Polygon", "BSplineCurve",
-    "curve_family", "PSOOptions", "Certificate", "certify_curve", "certify_polyline",
-    "load_scenario", "save_scenario", "save_result", "load_result", "as_scenario",
-    "builtin_names", "load_builtin", "random_scenario", "method_names", "get_method",
-    "optimal_length", "DEFAULT_METHOD", "HybridPlanError", "ScenarioError", "OptionsError",
-    "UnknownMethodError", "OccupancyGrid", "load_map", "save_ros_map",
-]
+__all__ = list(_LAZY)
 
 
 def __getattr__(name: str):
@@ -68,16 +72,23 @@ def __dir__():
 
 
 if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
-    from .datasets.builtin import builtin_names, load_builtin, random_scenario
     from .certify import Certificate, certify_curve, certify_polyline
-    from .curves import BSplineCurve, curve_family
+    from .curves import BSplineCurve
+    from .datasets.builtin import builtin_names, load_builtin, random_scenario
+    from .datasets.families import family_names, family_scenario
     from .errors import HybridPlanError, OptionsError, ScenarioError, UnknownMethodError
     from .geometry.occupancy import OccupancyGrid
+    from .io.json_files import load_result, load_scenario, save_result, save_scenario, scenario_from_dict
     from .io.maps import load_map, save_ros_map
-    from .io.json_files import as_scenario, load_result, load_scenario, save_result, save_scenario
+    from .methods.graph import GraphOptions
+    from .methods.hybrid_options import GraphRefineOptions, HybridOptions, RefineMethodOptions
+    from .methods.ompl.options import OMPLOptions
+    from .methods.registry import method_names, options_type
+    from .methods.swarm import BezierPSOOptions, DMSPSOOptions, SeedPlannerOptions, SplinePSOOptions
     from .planner import DEFAULT_METHOD, optimal_length, plan
-    from .search.pso import PSOOptions
-    from .methods.registry import get_method, method_names
     from .result import PlanResult, Status
     from .scenario import Scenario
+    from .search.corridor_refine import CorridorOptions
+    from .search.pso import PSOOptions
+    from .search.refine.options import RefineOptions
     from .world import Circle, Polygon, World

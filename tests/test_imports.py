@@ -105,6 +105,19 @@ def test_lazy_attributes():
         hp.no_such_name  # noqa: B018
 
 
+def test_public_api_has_every_methods_options_type_and_nothing_private():
+    import hybridplan as hp
+
+    for name in METHODS:
+        t = options_type(name)
+        assert getattr(hp, t.__name__) is t, name  # the options type of every method is public
+    for sub in ("PSOOptions", "RefineOptions", "CorridorOptions"):  # and the sub-options of hybrid
+        assert sub in hp.__all__
+    assert not [n for n in hp.__all__ if n.startswith("_")]
+    for internal in ("curve_family", "as_scenario", "get_method", "register_method"):
+        assert internal not in hp.__all__
+
+
 def test_method_table_matches_the_registrations():
     names = method_names()
     assert set(METHODS) <= set(names)

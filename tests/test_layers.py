@@ -17,7 +17,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hybridplan"
 LAYERS = {
     0: ["errors", "validation"],
     1: ["geometry"],
-    2: ["world", "curves", "certify_hull", "certify", "metrics", "result", "scenario", "certified_result"],
+    2: ["world", "curves", "poses", "certify_hull", "certify", "metrics", "result", "scenario", "certified_result"],
     3: ["io", "datasets"],
     4: ["search"],
     5: ["methods"],

@@ -15,7 +15,8 @@ from hybridplan.bench.rows import METRIC_COLUMNS, RunSpec, error_row, execute, h
 from hybridplan.curves import BSplineCurve
 from hybridplan.errors import HybridPlanError
 from hybridplan.io.json_files import load_result, save_result
-from hybridplan.result import PlanResult, Status, curve_end_tangent, end_tangents, path_poses
+from hybridplan.poses import curve_end_tangent, end_tangents, path_poses
+from hybridplan.result import PlanResult, Status
 from hybridplan.scenario import Scenario
 from hybridplan.world import World
 
@@ -57,8 +58,8 @@ def test_graph_straight_line_poses(graph_result, tmp_path):
     f = tmp_path / "r.json"
     save_result(r, f)
     back = load_result(f)
-    assert back["poses"] == d["poses"]
-    assert all(isinstance(v, float) for p in back["poses"] for v in p)
+    assert isinstance(back, PlanResult)
+    assert back.poses.tolist() == d["poses"] and back.to_dict() == d
 
 
 def test_default_method_straight_line_poses(default_result):
@@ -154,7 +155,35 @@ def test_load_result_without_poses(tmp_path):
     f = tmp_path / "r.json"
     f.write_text(json.dumps({"scenario": "x", "method": "m", "feasible": False, "length": None, "path": [],
                              "timings": {"total": 0.0}}))
-    assert "poses" not in load_result(f)
+    back = load_result(f)
+    assert back.recorded_poses is None and back.poses.shape == (0, 3)
+    assert back.status is Status.FAILED and back.length == float("inf") and not back.feasible
+
+
+def test_load_result_round_trips_a_curve_result(default_result, tmp_path):
+    r = default_result
+    f = tmp_path / "r.json"
+    save_result(r, f)
+    back = load_result(f)
+    assert back.to_dict() == r.to_dict()
+    assert back.status is r.status and back.feasible and back.certificate is None
+    # the curve read back reproduces the path (the formats.md rule), independently of our sampler
+    from scipy.interpolate import BSpline
+
+    c = back.curve
+    u = np.linspace(c.knots[c.degree], c.knots[-c.degree - 1], 50)
+    np.testing.assert_allclose(BSpline(c.knots, c.control_points, c.degree)(u), r.curve(u), atol=1e-12)
+
+
+@pytest.mark.parametrize("change,field", [({"feasible": "yes"}, "feasible"), ({"path": [[0, 0], [1]]}, "path[1]"),
+                                          ({"length": "1"}, "length"), ({"status": "great"}, "status")])
+def test_load_result_names_the_bad_key(tmp_path, change, field):
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({"scenario": "x", "method": "m", "feasible": False, "length": None, "path": [],
+                             "timings": {"total": 0.0}, **change}))
+    with pytest.raises(HybridPlanError) as info:
+        load_result(f)
+    assert info.value.field == field
 
 
 # --------------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from scipy.interpolate import BSpline
 
 import hybridplan as hp
 from hybridplan.errors import HybridPlanError, OptionsError, ScenarioError, UnknownMethodError
+from hybridplan.curves import curve_family
 
 REQUIRED_KEYS = {"scenario", "method", "feasible", "length", "path", "timings"}
 CURVE_KEYS = {"control_points", "degree", "knots"}
@@ -86,8 +87,8 @@ BAD_CALLS = [
      ScenarioError, "obstacles[0].vertices"),
     ("random scenario negative count", lambda: hp.random_scenario(-1, seed=0), OptionsError, "n_circles"),
     ("random scenario bad radii", lambda: hp.random_scenario(3, seed=0, radius_range=(2.0, 1.0)), OptionsError, "radius_range"),
-    ("curve family unknown kind", lambda: hp.curve_family("nurbs", 5), OptionsError, "curve"),
-    ("curve family one point", lambda: hp.curve_family("bspline", 1), OptionsError, "n_points"),
+    ("curve family unknown kind", lambda: curve_family("nurbs", 5), OptionsError, "curve"),
+    ("curve family one point", lambda: curve_family("bspline", 1), OptionsError, "n_points"),
     ("bspline wrong knot count", lambda: hp.BSplineCurve(np.zeros((4, 2)), 3, np.zeros(5)), OptionsError, "knots"),
     ("bspline 3-d control points", lambda: hp.BSplineCurve(np.zeros((4, 3)), 3, np.zeros(8)), OptionsError, "control_points"),
 ]

@@ -65,7 +65,8 @@ import socket
 from dataclasses import dataclass
 from typing import Any
 
-from ..result import end_tangents, heading_error, json_safe
+from ..poses import end_tangents, heading_error
+from ..result import json_safe
 
 __all__ = ["RunSpec", "BASE_COLUMNS", "METRIC_COLUMNS", "execute", "row_key", "canonical_options"]
 

@@ -157,8 +157,28 @@ def _from_file(path: Path, source: str) -> ScenarioEntry:
     return ScenarioEntry(scen.name, str(path.resolve()), _n_obstacles(scen), source, scen)
 
 
+def _repeats(text: str | None, form: str, source: str) -> int:
+    """The ``@K`` of a source (1 when absent), at least 1."""
+    k = int(text or 1)
+    if k < 1:
+        raise OptionsError("scenarios", f"{form} with K >= 1", source)
+    return k
+
+
+def _random_entries(counts, k: int, source: str, name_of) -> list[ScenarioEntry]:
+    """``k`` seeded random circle worlds for every count, named by ``name_of(n, seed)``."""
+    from ..datasets.builtin import random_scenario
+
+    out = []
+    for n in counts:
+        for s in range(k):
+            scen = random_scenario(n, seed=s, name=name_of(n, s))
+            out.append(ScenarioEntry(scen.name, scen.to_dict(), n, source, scen))
+    return out
+
+
 def _expand(source: Any) -> list[ScenarioEntry]:
-    from ..datasets.builtin import builtin_names, load_builtin, random_scenario
+    from ..datasets.builtin import builtin_names, load_builtin
     from ..scenario import Scenario
 
     if isinstance(source, Scenario):
@@ -180,28 +200,14 @@ def _expand(source: Any) -> list[ScenarioEntry]:
         return [e for name in builtin_names() for e in _expand(name)]
     m = _RANDOM_RE.match(source)
     if m:
-        counts = [int(c) for c in m.group(1).split(",")]
-        k = int(m.group(2) or 1)
-        if k < 1:
-            raise OptionsError("scenarios", "random:N1,N2,...@K with K >= 1", source)
-        out = []
-        for n in counts:
-            for s in range(k):
-                scen = random_scenario(n, seed=s)
-                out.append(ScenarioEntry(scen.name, scen.to_dict(), n, source, scen))
-        return out
+        k = _repeats(m.group(2), "random:N1,N2,...@K", source)
+        return _random_entries([int(c) for c in m.group(1).split(",")], k, source,
+                               lambda n, s: f"random-{n}-s{s}")
     m = _SCALING_RE.match(source)
     if m:
-        k = int(m.group(1) or 1)
-        if k < 1:
-            raise OptionsError("scenarios", "scaling@K with K >= 1", source)
-        out = []
-        for n in SCALING_SIZES:
-            for s in range(k):
-                name = f"scaling-{n}" if k == 1 else f"scaling-{n}-s{s}"
-                scen = random_scenario(n, seed=s, name=name)
-                out.append(ScenarioEntry(name, scen.to_dict(), n, source, scen))
-        return out
+        k = _repeats(m.group(1), "scaling@K", source)
+        return _random_entries(SCALING_SIZES, k, source,
+                               lambda n, s: f"scaling-{n}" if k == 1 else f"scaling-{n}-s{s}")
     m = _FAMILY_RE.match(source)
     if m:
         return _family_entries(m.group(1).split(","), int(m.group(2) or FAMILY_WORLDS), source)

@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 from typing import Any, Mapping
 
-from ..errors import ScenarioError
+from ..errors import HybridPlanError, ScenarioError
+from ..result import PlanResult
 from ..scenario import Scenario, check_header
 
 __all__ = ["load_scenario", "scenario_from_dict", "save_scenario", "save_result", "load_result", "as_scenario"]
@@ -73,36 +74,26 @@ def save_scenario(scenario: Scenario, path: str | Path) -> None:
     Path(path).write_text(json.dumps(scenario.to_dict(), indent=2) + "\n")
 
 
-def save_result(result, path: str | Path) -> None:
+def save_result(result: PlanResult, path: str | Path) -> None:
     """Write a :class:`~hybridplan.PlanResult` as the result JSON of ``formats.md``."""
     Path(path).write_text(json.dumps(result.to_dict(), allow_nan=False) + "\n")
 
 
-def load_result(path: str | Path) -> dict:
-    """Read a result JSON file as a dict.
+def load_result(path: str | Path) -> PlanResult:
+    """Read a result JSON file (the format :func:`save_result` writes) as a :class:`PlanResult`.
 
-    ``poses`` (``[[x, y, yaw], ...]``, optional in ``formats.md``) is read back when present, as a list
-    of ``[x, y, yaw]`` float triples; a ``poses`` that is not such a list raises
-    :class:`~hybridplan.errors.HybridPlanError` naming it.
+    ``poses`` (``[[x, y, yaw], ...]``, optional in ``formats.md``) is read back when present; a
+    malformed key raises :class:`~hybridplan.errors.HybridPlanError` naming it (see
+    :meth:`PlanResult.from_dict`).
     """
-    data = json.loads(Path(path).read_text())
-    if isinstance(data, dict) and data.get("poses") is not None:
-        data["poses"] = _poses(data["poses"])
-    return data
-
-
-def _poses(raw: Any) -> list[list[float]]:
-    from ..errors import HybridPlanError
-
-    if not isinstance(raw, list):
-        raise HybridPlanError("poses", "a list of [x, y, yaw]", raw)
-    out = []
-    for i, p in enumerate(raw):
-        if (not isinstance(p, (list, tuple)) or len(p) != 3
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in p)):
-            raise HybridPlanError(f"poses[{i}]", "[x, y, yaw] (three numbers)", p)
-        out.append([float(v) for v in p])
-    return out
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise HybridPlanError("result", "a readable result file", str(path), detail=exc.strerror) from None
+    except json.JSONDecodeError as exc:
+        raise HybridPlanError("result", "valid JSON", str(path), detail=f"line {exc.lineno}: {exc.msg}") from None
+    return PlanResult.from_dict(data)
 
 
 def as_scenario(obj: Any) -> Scenario:
