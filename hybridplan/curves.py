@@ -103,6 +103,38 @@ def basis_matrix(knots: np.ndarray, degree: int, u: np.ndarray, deriv: int = 0) 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
 
+@lru_cache(maxsize=8)
+def _bezier_speed_rule(p: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rule of :attr:`BSplineCurve.length` on one Bezier piece of degree ``p``: the derivative of
+    the Bernstein basis at 8 Gauss-Legendre nodes of each of 16 equal pieces of ``[0, 1]``, ``(128, p + 1)``,
+    and the nodes' weights ``(128,)``."""
+    from math import comb
+
+    edges = np.linspace(0.0, 1.0, 17)
+    half = 0.5 * np.diff(edges)
+    t = ((0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * _GL_X).ravel()
+    w = (half[:, None] * _GL_W).ravel()
+    # d/dt of sum_i B_i(t) b_i is p * sum_i B_{i, p-1}(t) (b_{i+1} - b_i)
+    lower = np.array([[comb(p - 1, i) * x**i * (1 - x) ** (p - 1 - i) for i in range(p)] for x in t])
+    diff = np.zeros((p, p + 1))
+    diff[np.arange(p), np.arange(p)] = -1.0
+    diff[np.arange(p), np.arange(1, p + 1)] = 1.0
+    return p * lower @ diff, w
+
+
+def bezier_length(points: np.ndarray) -> float:
+    """The arc length of a chain of Bezier pieces, ``points`` ``(n_pieces, p + 1, 2)`` (degree ``p >= 1``).
+
+    The same quadrature as :attr:`BSplineCurve.length` (8-point Gauss-Legendre on 16 pieces of every
+    span), on the pieces' Bezier points instead of the spline: no knot vector and no spline evaluation,
+    so it costs one small matrix product (the corridor refinement measures every iterate with it).
+    """
+    points = np.asarray(points, dtype=float)
+    d, w = _bezier_speed_rule(points.shape[1] - 1)
+    v = np.tensordot(d, points, axes=([1], [1]))  # (nodes, pieces, 2)
+    return float(w @ np.hypot(v[..., 0], v[..., 1]).sum(axis=1))
+
+
 def bezier_matrices(knots: np.ndarray, degree: int) -> np.ndarray:
     """Per knot span, the matrix taking its ``degree + 1`` B-spline control points to its Bezier points.
 

@@ -255,3 +255,16 @@ def test_curve_family_validates():
         curve_family("bspline", 1)
     with pytest.raises(OptionsError, match="degree"):
         curve_family("bspline", 4, 0)
+
+
+def test_bezier_length_agrees_with_the_spline_length_and_a_straight_line():
+    from hybridplan.curves import bezier_length
+
+    rng = np.random.default_rng(7)
+    for n, deg in [(4, 3), (9, 2), (30, 3), (12, 4)]:
+        ctrl = rng.normal(size=(n, 2)) * 10.0
+        c = BSplineCurve.clamped(ctrl, deg)
+        assert bezier_length(c.bezier_points()) == pytest.approx(c.length, rel=1e-12)
+    # a straight piece with unevenly placed points: its length is the chord, exactly
+    line = np.array([[[0.0, 0.0], [0.3, 0.4], [2.1, 2.8], [3.0, 4.0]]])
+    assert bezier_length(line) == pytest.approx(5.0, rel=1e-14)

@@ -101,24 +101,54 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
     order = f_idx[np.lexsort((rows[f_idx], col[f_idx]))]
     indptr = np.searchsorted(col[order], np.arange(2 * len(free) + 1))
     h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
+    # the band of the free points' Hessian for any pentadiagonal energy: pairs (a, b) of free slots
+    # with |free[a] - free[b]| <= 2, each for x and y, in CSC order of the interleaved coordinates
+    fa, fb = np.nonzero(np.abs(free[:, None] - free[None, :]) <= 2)
+    ha, hb = np.repeat(fa, 2), np.repeat(fb, 2)
+    hr, hc = 2 * ha + np.tile([0, 1], len(fa)), 2 * hb + np.tile([0, 1], len(fa))
+    h_perm = np.lexsort((hr, hc))
+    h_indptr = np.searchsorted(hc[h_perm], np.arange(2 * len(free) + 1))
     held = np.flatnonzero(~is_free)
     hslot = np.full(n, -1)
     hslot[list(fixed)] = np.arange(len(fixed))
     held_pos = 2 * hslot[point[held]] + coord[held]     # position in the held points' coordinates
     return dict(order=order, indices=rows[order], indptr=indptr, n_rows=n_spans * k * p1, free=free,
-                h_free=h_free, m=m, held=held, held_rows=rows[held], held_pos=held_pos)
+                h_free=h_free, m=m, held=held, held_rows=rows[held], held_pos=held_pos,
+                h_pairs=(ha, hb), h_perm=h_perm, h_indices=hr[h_perm], h_indptr=h_indptr)
 
 
-def _weighted_energy(n: int, weight: float, seg_w: np.ndarray):
-    """``sum w_i |P_{i+1} - P_i|^2 + weight sum |second differences|^2`` as a sparse ``(n, n)`` matrix."""
+def _weighted_energy(n: int, weight: float, seg_w: np.ndarray) -> np.ndarray:
+    """``sum w_i |P_{i+1} - P_i|^2 + weight sum |second differences|^2`` as a dense ``(n, n)`` matrix
+    (pentadiagonal: its bands are written directly)."""
+    w = np.asarray(seg_w, dtype=float)
+    m = np.zeros((n, n))
+    i = np.arange(n - 1)
+    # D1^T diag(w) D1: w_i on (i, i) and (i + 1, i + 1), -w_i on (i, i + 1) and (i + 1, i)
+    np.add.at(m, (i, i), w)
+    np.add.at(m, (i + 1, i + 1), w)
+    m[i, i + 1] -= w
+    m[i + 1, i] -= w
+    if weight > 0 and n >= 3:
+        m += weight * _second_difference_energy(n)
+    return m
+
+
+@lru_cache(maxsize=64)
+def _second_difference_energy(n: int) -> np.ndarray:
+    d2 = np.diff(np.eye(n), n=2, axis=0)
+    out = d2.T @ d2
+    out.flags.writeable = False
+    return out
+
+
+def _free_hessian(m: np.ndarray, st: dict):
+    """``2 (m_ff + PROX I)`` on the free points, each coordinate separately, as a CSC matrix whose
+    pattern (the pentadiagonal band, interleaved x/y) is cached in the structure ``st``."""
     import scipy.sparse as sp
 
-    d1 = sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n), format="csr")
-    m = d1.T @ sp.diags(seg_w) @ d1
-    if weight > 0 and n >= 3:
-        d2 = sp.diags([np.ones(n - 2), -2.0 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n), format="csr")
-        m = m + weight * (d2.T @ d2)
-    return m.toarray()
+    a, b = st["h_pairs"]
+    vals = 2.0 * m[st["free"][a], st["free"][b]] + 2.0 * PROX * (a == b)
+    return sp.csc_matrix((vals[st["h_perm"]], st["h_indices"], st["h_indptr"]), shape=st["h_free"].shape)
 
 
 def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
@@ -132,8 +162,7 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
     free = st["free"]
     if seg_w is not None:
         m = _weighted_energy(n, weight, seg_w)
-        h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
-        st = {**st, "m": m, "h_free": h_free}
+        st = {**st, "m": m, "h_free": _free_hessian(m, st)}
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
     a_free = sp.csc_matrix((vals[st["order"]], st["indices"], st["indptr"]), shape=(st["n_rows"], 2 * len(free)))
     held = ctrl[list(fixed)].reshape(-1)

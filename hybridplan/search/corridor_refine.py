@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..curves import BSplineCurve
+from ..curves import BSplineCurve, bezier_length
 from ..errors import OptionsError
 from ..geometry.separation import convex_obstacles, separating_planes
 from ..scenario import Scenario
@@ -181,7 +181,7 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     def objective(Q):
         # the length objective stops on the curve's own length: its control polygon's length can
         # rise while the curve still shortens
-        return BSplineCurve.clamped(Q, degree).length if reweight else energy(Q, options.smoothing)
+        return bezier_length(span_sets(Q, bez)) if reweight else energy(Q, options.smoothing)
 
     e_old = objective(P)
     # the best iterate is a QP's answer, never the route itself: the route may touch obstacles
