@@ -41,7 +41,9 @@ def dense_path(curve: BSplineCurve, scenario: Scenario, densify: bool = True) ->
     knots = np.unique(curve.knots[(curve.knots >= lo) & (curve.knots <= hi)])
     while True:
         per = max(1, int(np.ceil((n - 1) / max(len(knots) - 1, 1))))
-        u = np.concatenate([np.linspace(a, b, per + 1)[:-1] for a, b in zip(knots[:-1], knots[1:])] + [[hi]])
+        a, b = knots[:-1], knots[1:]
+        # every span cut into `per` equal steps (np.linspace's arithmetic, all spans at once)
+        u = np.append((np.arange(per)[None, :] * ((b - a) / per)[:, None] + a[:, None]).ravel(), hi)
         path = curve(u)
         path[0], path[-1] = scenario.start, scenario.goal
         cert = certify_polyline(path, scenario.world, scenario.clearance, None)
