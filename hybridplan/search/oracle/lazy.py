@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from .geometry import _KEY, _TWO_PI, _point_tangents, _unit
+from .reach import candidate_disks, reach_table, rows_reachable
 from .result import OracleResult, finish
 
 #: smallest number of candidate segments collision-tested per expansion step (vectorisation)
@@ -128,7 +129,9 @@ class _Lazy:
         prob = self.prob
         C, R, m = prob.C, prob.R, self.m
         t = _Table()
-        J = self.ids[self.ids != disk]
+        # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
+        T = reach_table(prob, C[disk], float(R[disk]), disk)
+        J = candidate_disks(prob, T, C[disk], float(R[disk]), self.ids[self.ids != disk])
         lo, hi, typ, tlo, thi = _bitangents_of(C, R, disk, J)
         i_lo = lo == disk
         other = np.where(i_lo, hi, lo)
@@ -158,13 +161,16 @@ class _Lazy:
         t.seg = np.concatenate([seg, self.kG + 2 * disk + self.g_rank[a:b]])
         t.A = np.concatenate([A, np.repeat(self.G[None], ng, axis=0)])
         t.B = np.concatenate([B, gq])
-        self._prefilter(t)
+        self._prefilter(t, reachable=rows_reachable(prob, T, C[disk], t.dep, t.arr))
         self.tables[disk] = self._finish_table(t, disk)
         return t
 
-    def _prefilter(self, t):
-        """Drop the rows whose segment is blocked near one of its ends (one vectorised test)."""
-        keep = self.prob.segments_free_batch(t.A, t.B, ends_only=True)
+    def _prefilter(self, t, reachable):
+        """Drop the rows longer than their reach (:mod:`.reach`) and those whose segment is blocked
+        near one of its ends (one vectorised test): both are blocked."""
+        keep = reachable
+        ii = np.nonzero(keep)[0]
+        keep[ii] = self.prob.segments_free_batch(t.A[ii], t.B[ii], ends_only=True)
         for name in ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B"):
             setattr(t, name, getattr(t, name)[keep])
 
@@ -172,8 +178,9 @@ class _Lazy:
         prob = self.prob
         C, R, m, S, G = prob.C, prob.R, self.m, self.S, self.G
         t = _Table()
+        T = reach_table(prob, S, 0.0)
         if m:
-            Qs, ds, ts = _point_tangents(S, C, R, np.arange(m))
+            Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
             ok = prob.ends_valid(ds, ts)
             Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
         else:
@@ -190,7 +197,7 @@ class _Lazy:
         t.B = t.arr
         t.length = np.linalg.norm(t.B - t.A, axis=1)
         t.seg = seg
-        self._prefilter(t)
+        self._prefilter(t, reachable=rows_reachable(prob, T, S, t.dep, t.arr))
         return self._finish_table(t, -1)
 
     # -- collision tests, shared between the tables of both end disks --------------------------
