@@ -562,3 +562,95 @@ def test_lazy_equals_full_on_dense_1000():
 def test_unknown_method():
     with pytest.raises(ValueError):
         shortest_path(scen([], (0, 0), (1, 1)), method="nope")
+
+
+# ------------------------------------------------------------------------------------------------
+# reach bounds (hybridplan.search.oracle.reach): sound pruning, checked by brute force
+# ------------------------------------------------------------------------------------------------
+def _brute_blocked(prob, A, B):
+    """Whether segments ``[A, B]`` pass closer than ``R - eps`` to a grown circle's centre (all circles)."""
+    C, thr = prob.C[: prob.ncirc], prob.R[: prob.ncirc] - prob.eps
+    D = B - A
+    L2 = np.maximum(np.einsum("ij,ij->i", D, D), 1e-300)
+    w = C[None] - A[:, None]
+    t = np.clip(np.einsum("ijk,ik->ij", w, D) / L2[:, None], 0.0, 1.0)
+    q = w - t[..., None] * D[:, None]
+    return np.any(np.einsum("ijk,ijk->ij", q, q) < np.where(thr > 0, thr, 0.0) ** 2, axis=1)
+
+
+def _reach_worlds():
+    from hybridplan import random_scenario
+    from hybridplan.datasets import family_scenario
+
+    yield random_scenario(400, seed=0)
+    yield random_scenario(250, seed=1, clearance=0.4)
+    yield family_scenario("dense-clearance", 2, 1.0)
+    yield mixed_world(3)
+    yield mixed_world(1)
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_reach_drops_only_blocked_rows(k):
+    from hybridplan.search.oracle import lazy, problem, reach
+
+    sc = list(_reach_worlds())[k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    n_drop = n_far = 0
+    disks = [-1] + [int(d) for d in rng.choice(np.nonzero(prob.usable)[0], 12, replace=False)]
+    for d in disks:
+        ctr, rad = (S, 0.0) if d < 0 else (prob.C[d], float(prob.R[d]))
+        T = reach.reach_table(prob, ctr, rad, d)
+        others = np.array([j for j in range(prob.m) if j != d and prob.usable[j]])
+        if d < 0:
+            from hybridplan.search.oracle.geometry import _point_tangents
+
+            Q, dj, th = _point_tangents(S, prob.C, prob.R, others)
+            dep, arr = np.repeat(S[None], len(Q), axis=0), Q
+        else:
+            lo, hi, typ, tlo, thi = lazy._bitangents_of(prob.C, prob.R, d, others)
+            i_lo = lo == d
+            dj = np.where(i_lo, hi, lo)
+            th_i, th_o = np.where(i_lo, tlo, thi), np.where(i_lo, thi, tlo)
+            dep = prob.C[d] + prob.R[d] * np.stack([np.cos(th_i), np.sin(th_i)], axis=1)
+            arr = prob.C[dj] + prob.R[dj][:, None] * np.stack([np.cos(th_o), np.sin(th_o)], axis=1)
+            ok = prob.ends_valid(np.full(len(dj), d), th_i) & prob.ends_valid(dj, th_o)
+            dep, arr, dj = dep[ok], arr[ok], dj[ok]
+        reachable = reach.rows_reachable(prob, T, ctr, dep, arr)
+        # every dropped row is blocked, by the oracle's own test and by brute force over all circles
+        drop = ~reachable
+        assert not np.any(prob.segments_free(dep[drop], arr[drop]))
+        assert np.all(_brute_blocked(prob, dep[drop], arr[drop]))
+        n_drop += int(drop.sum())
+        # the disks left out by candidate_disks have no reachable row
+        kept = reach.candidate_disks(prob, T, ctr, rad, others)
+        far = ~np.isin(dj, kept)
+        assert not np.any(reachable[far])
+        n_far += int(np.isin(others, kept, invert=True).sum())
+    # not vacuous: most rows and many disks are pruned in these crowded worlds
+    assert n_drop > 0 and n_far > 0
+
+
+def test_reach_bound_blocks_every_ray_of_its_bin():
+    """Random tangent rays of a bin, as long as its finite reach (plus the margin), are blocked."""
+    from hybridplan import random_scenario
+    from hybridplan.search.oracle import problem, reach
+
+    prob, S, G = problem.prepare(random_scenario(500, seed=4), 1e-10)
+    rng = np.random.default_rng(0)
+    m = reach.margin(prob)
+    dpsi = 2 * math.pi / reach.BINS
+    n_rays = 0
+    for d in rng.choice(prob.ncirc, 10, replace=False):
+        ctr, rad = prob.C[d], float(prob.R[d])
+        T = reach.reach_table(prob, ctr, rad, int(d))
+        b, side = np.nonzero(np.isfinite(T) & (T > 0))
+        psi = (b + rng.uniform(0, 1, len(b))) * dpsi
+        sgn = np.where(side == 0, 1.0, -1.0)
+        n = np.stack([np.cos(psi - sgn * math.pi / 2), np.sin(psi - sgn * math.pi / 2)], axis=1)
+        w = np.stack([np.cos(psi), np.sin(psi)], axis=1)
+        P = ctr + rad * n
+        Q = P + (T[b, side] + m)[:, None] * w
+        assert np.all(_brute_blocked(prob, P, Q))
+        n_rays += len(b)
+    assert n_rays > 1000
