@@ -590,9 +590,10 @@ def _reach_worlds():
 
 
 @pytest.mark.parametrize("k", range(5))
-def test_reach_drops_only_blocked_rows(k):
+def test_reach_drops_only_blocked_rows(k, monkeypatch):
     from hybridplan.search.oracle import lazy, problem, reach
 
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)  # bounds on small worlds too (polygon vertex disks)
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
     rng = np.random.default_rng(k)
@@ -631,11 +632,12 @@ def test_reach_drops_only_blocked_rows(k):
     assert n_drop > 0 and n_far > 0
 
 
-def test_reach_bound_blocks_every_ray_of_its_bin():
+def test_reach_bound_blocks_every_ray_of_its_bin(monkeypatch):
     """Random tangent rays of a bin, as long as its finite reach (plus the margin), are blocked."""
     from hybridplan import random_scenario
     from hybridplan.search.oracle import problem, reach
 
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
     prob, S, G = problem.prepare(random_scenario(500, seed=4), 1e-10)
     rng = np.random.default_rng(0)
     m = reach.margin(prob)
@@ -654,3 +656,12 @@ def test_reach_bound_blocks_every_ray_of_its_bin():
         assert np.all(_brute_blocked(prob, P, Q))
         n_rays += len(b)
     assert n_rays > 1000
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lazy_equals_full_with_reach_bounds_on_small_worlds(seed, monkeypatch):
+    """The reach bounds, forced on for small mixed worlds (polygons, clearance), change no answer."""
+    from hybridplan.search.oracle import reach
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    _same_answer(mixed_world(seed))

@@ -35,8 +35,10 @@ from .geometry import _KEY, _TWO_PI
 
 #: number of direction bins of a reach table
 BINS = 256
-#: number of nearest circles tried as blockers (a second, wider round is tried if bins stay open)
+#: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
 NEAR = (24, 96)
+#: with fewer disks than this a table is built whole (the bounds would cost more than they save)
+MIN_DISKS = 150
 
 
 def _trees(prob):
@@ -62,9 +64,9 @@ def reach_table(prob, center, radius, disk=-1):
     positive-radius disk its blocked arcs give reach 0.
     """
     T = np.full((BINS, 2), np.inf)
-    circ, _ = _trees(prob)
-    if circ is None:
+    if prob.m < MIN_DISKS or prob.ncirc == 0:
         return T
+    circ, _ = _trees(prob)
     m = margin(prob)
     dpsi = _TWO_PI / BINS
     psi = (np.arange(BINS) + 0.5) * dpsi
@@ -91,7 +93,8 @@ def reach_table(prob, center, radius, disk=-1):
             delta = sgn * cr - radius
             cover = ahead & (np.abs(delta) + slack < r[:, None])
             T[:, side] = np.min(np.where(cover, reach, np.inf), axis=0)
-        if not np.isinf(T).any() or k >= prob.ncirc:
+        # wider rounds only pay when a few bins are left open (in open space, more blockers close none)
+        if np.isinf(T).mean() > 0.25 or not np.isinf(T).any() or k >= prob.ncirc:
             break
     if disk >= 0 and not prob.is_point[disk] and len(prob.run_start):
         # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
@@ -111,6 +114,8 @@ def reach_table(prob, center, radius, disk=-1):
 def rows_reachable(prob, T, center, dep, arr):
     """Whether each candidate segment ``dep -> arr`` (tangent at ``dep`` to the disk at ``center``)
     is shorter than its bin's reach (rows where this is False are surely blocked)."""
+    if np.isinf(T).all():
+        return np.ones(len(dep), dtype=bool)
     D = arr - dep
     L = np.hypot(D[:, 0], D[:, 1])
     psi = np.mod(np.arctan2(D[:, 1], D[:, 0]), _TWO_PI)
@@ -125,7 +130,7 @@ def rows_reachable(prob, T, center, dep, arr):
 
 def candidate_disks(prob, T, center, radius, disks):
     """The disks of ``disks`` that may hold the far end of a segment shorter than its reach."""
-    if len(disks) == 0:
+    if len(disks) == 0 or np.isinf(T).all():
         return disks
     m = margin(prob)
     finite = np.isfinite(T)
