@@ -36,11 +36,16 @@ only against the segments that reach their bounding box.
 The lazy solver builds a disk's candidate segments only when A* (heuristic: the straight distance
 to the goal) first expands a node on that disk, and collision-tests them in order of their A* key,
 a batch at a time, so only the disks and segments near the optimal path are ever looked at (see
-:mod:`.lazy`). The preparation (grown obstacles, every disk's blocked arcs) stays O(n k) for k
+:mod:`.lazy`). A disk's table holds only the segments that are not provably blocked by a nearby
+circle: per direction bin and side, the *reach* of its tangent rays is bounded from its nearest
+circles, rows longer than their reach are dropped and far disks outside every open direction cone are
+never enumerated (:mod:`.reach`), so in crowded worlds a table costs about O(k) instead of O(n).
+The preparation (grown obstacles, every disk's blocked arcs) stays O(n k) for k
 overlapping neighbours per disk. See ``benchmarks/bench_oracle.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
-:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.full`, :mod:`.lazy`.
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.reach` (reach bounds),
+:mod:`.full`, :mod:`.lazy`.
 
 Numerical tolerance
 -------------------
