@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 __all__ = ["in_sweep", "arc_points", "arc_bbox", "point_arc_distance", "segment_arc_distance",
-           "arc_world_clearance", "arc_in_bounds"]
+           "arc_world_clearance", "arc_in_bounds", "line_circle_params"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -83,13 +83,14 @@ def _point_segment(p, a, b):
     return np.hypot(*np.moveaxis(p - q, -1, 0))
 
 
-def _line_circle_params(a, b, c, r):
-    """Parameters ``t`` (``(m, 2)``, NaN where none) where ``a + t (b - a)`` meets the circle."""
+def line_circle_params(a, b, c, r):
+    """Parameters ``t`` (``(..., 2)``, smaller first, NaN where none) at which the lines
+    ``a + t (b - a)`` meet the circles ``(c, r)``; the arguments broadcast (points ``(..., 2)``)."""
     ab = b - a
     f = a - c
-    A = np.einsum("mi,mi->m", ab, ab)
-    B = 2.0 * np.einsum("mi,mi->m", f, ab)
-    C = np.einsum("mi,mi->m", f, f) - r * r
+    A = np.einsum("...i,...i->...", ab, ab)
+    B = 2.0 * np.einsum("...i,...i->...", f, ab)
+    C = np.einsum("...i,...i->...", f, f) - r * r
     disc = B * B - 4.0 * A * C
     ok = (disc >= 0) & (A > 0)
     sq = np.sqrt(np.where(ok, disc, 0.0))
@@ -101,7 +102,7 @@ def _line_circle_params(a, b, c, r):
 
 def _crossings(a, b, c, r, a0, sweep):
     """Polar angles (about ``c``) of the points where segments ``[a, b]`` meet the arc, per segment."""
-    t = _line_circle_params(a, b, c, r)
+    t = line_circle_params(a, b, c, r)
     valid = np.isfinite(t) & (t >= 0.0) & (t <= 1.0)
     pts = a[:, None, :] + np.where(valid, t, 0.0)[..., None] * (b - a)[:, None, :]
     phi = np.arctan2(pts[..., 1] - c[1], pts[..., 0] - c[0])

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from ...geometry.arcs import line_circle_params
+
 _TWO_PI = 2.0 * math.pi
 #: spacing of the per-disk angle keys ``disk * _KEY + angle``; angles used live in [-1, 2 pi + 1]
 _KEY = 16.0
@@ -71,18 +73,12 @@ class _Grid:
 def _circle_segment_angles(o, r, a, b):
     """Angles on circles ``(o, r)`` where they meet segments ``[a, b]`` (pairs broadcast), flat arrays."""
     d = b - a
-    f = a - o
-    A = np.einsum("...i,...i->...", d, d)
-    B = 2.0 * np.einsum("...i,...i->...", f, d)
-    C = np.einsum("...i,...i->...", f, f) - r * r
-    disc = B * B - 4.0 * A * C
-    ok = (disc >= 0) & (A > 0)
-    sq = np.sqrt(np.where(ok, disc, 0.0))
+    t = line_circle_params(a, b, o, r)
     out_idx, out_ang = [], []
-    for sgn in (-1.0, 1.0):
-        t = (-B + sgn * sq) / np.where(A > 0, 2.0 * A, 1.0)
-        m = ok & (t >= -1e-12) & (t <= 1 + 1e-12)
-        p = a + t[..., None] * d - o
+    for k in (0, 1):
+        tk = t[..., k]
+        m = (tk >= -1e-12) & (tk <= 1 + 1e-12)  # false where NaN (no meeting)
+        p = a + np.where(m, tk, 0.0)[..., None] * d - o
         out_idx.append(np.nonzero(m))
         out_ang.append(np.arctan2(p[..., 1], p[..., 0])[m])
     return out_idx, out_ang
