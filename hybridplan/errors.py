@@ -27,6 +27,7 @@ class HybridPlanError(ValueError):
         self.field = field
         self.expected = expected
         self.got = got
+        self.detail = detail
         shown = repr(got)
         if len(shown) > 80:
             shown = shown[:77] + "..."
@@ -34,6 +35,14 @@ class HybridPlanError(ValueError):
         if detail:
             message += f" ({detail})"
         super().__init__(message)
+
+    def within(self, prefix: str) -> "HybridPlanError":
+        """The same error with ``field`` put under ``prefix`` (``"n_particles"`` -> ``"pso.n_particles"``).
+
+        Used where a nested value is checked on its own and its parent knows the path to it.
+        """
+        field = f"{prefix}{self.field}" if self.field.startswith("[") else f"{prefix}.{self.field}"
+        return type(self)(field, self.expected, self.got, detail=self.detail)
 
 
 class ScenarioError(HybridPlanError):

@@ -11,7 +11,8 @@ import numpy as np
 from .errors import OptionsError
 from .io.json_files import as_scenario
 from .metrics import gap_pct
-from .methods.registry import coerce_options, get_method
+from .methods.registry import get_method
+from .options import Int, Real, coerce
 from .result import PlanResult
 from .scenario import Scenario
 
@@ -21,23 +22,18 @@ __all__ = ["plan", "optimal_length", "lower_bound", "DEFAULT_METHOD"]
 DEFAULT_METHOD = "hybrid"
 
 
+_SEED = Int(0, 2**63 - 1, optional=True, expected="None or an integer in [0, 2**63)")
+_TIME_LIMIT = Real(0.0, open_low=True, optional=True, expected="None or a finite number of seconds > 0")
+
+
 def _check_seed(seed: Any) -> int | None:
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (0 <= int(seed) < 2**63):
-        raise OptionsError("seed", "None or an integer in [0, 2**63)", seed)
-    return int(seed)
+    seed = _SEED(seed, "seed")
+    return None if seed is None else int(seed)
 
 
 def _check_time_limit(time_limit: Any) -> float | None:
-    if time_limit is None:
-        return None
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float, np.integer, np.floating)):
-        raise OptionsError("time_limit", "None or a number of seconds > 0", time_limit)
-    t = float(time_limit)
-    if not math.isfinite(t) or t <= 0:
-        raise OptionsError("time_limit", "a finite number of seconds > 0", time_limit)
-    return t
+    time_limit = _TIME_LIMIT(time_limit, "time_limit")
+    return None if time_limit is None else float(time_limit)
 
 
 def _oracle_length(scenario: Scenario) -> float | None:
@@ -102,7 +98,9 @@ def plan(
     method : str
         A registered method (see :func:`hybridplan.method_names`); default ``"hybrid"``.
     options : dataclass or dict, optional
-        The method's options (its ``options_type``), or a dict of its fields. Unknown keys raise.
+        The method's options (its ``options_type``), or a dict of its fields (nested options as
+        dicts too). Unknown keys raise; an error names the field by its dotted path under the
+        method's name (``"hybrid.pso.pso.n_particles"``). See :func:`hybridplan.methods.registry.show_options`.
     seed : int, optional
         Seed of randomised methods; drawn at random (and recorded in the result) when ``None``.
     time_limit : float, optional
@@ -132,7 +130,7 @@ def plan(
     """
     scen = as_scenario(scenario)
     m = get_method(method)
-    opts = coerce_options(m.options_type, options)
+    opts = coerce(m.options_type, options, m.name)
     seed = _check_seed(seed)
     time_limit = _check_time_limit(time_limit)
     if callback is not None and not callable(callback):

@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "hybridplan"
 
 #: layer -> the top-level modules and packages of ``hybridplan`` in it (lowest first)
 LAYERS = {
-    0: ["errors", "validation"],
+    0: ["errors", "options"],
     1: ["geometry"],
     2: ["world", "curves", "certify_hull", "certify", "metrics", "result", "scenario", "certified_result"],
     3: ["io", "datasets"],

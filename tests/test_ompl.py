@@ -142,7 +142,7 @@ def test_methods_registered():
 def test_bad_options_raise(field, value):
     with pytest.raises(OptionsError) as err:
         OMPLOptions(**{field: value})
-    assert err.value.field == f"options.{field}"
+    assert err.value.field == field
 
 
 def test_defaults_documented():

@@ -155,23 +155,23 @@ def test_group_best_matches_bruteforce():
 
 
 BAD_OPTIONS = [
-    ({"n_particles": 0}, "pso.n_particles"),
-    ({"n_particles": 2.5}, "pso.n_particles"),
-    ({"n_particles": True}, "pso.n_particles"),
-    ({"max_iter": 0}, "pso.max_iter"),
-    ({"inertia": -0.1}, "pso.inertia"),
-    ({"inertia": float("nan")}, "pso.inertia"),
-    ({"inertia_damping": 0.0}, "pso.inertia_damping"),
-    ({"inertia_damping": 1.5}, "pso.inertia_damping"),
-    ({"c1": -1.0}, "pso.c1"),
-    ({"c2": "1.5"}, "pso.c2"),
-    ({"velocity_clamp": 0.0}, "pso.velocity_clamp"),
-    ({"target_cost": float("inf")}, "pso.target_cost"),
-    ({"stall_iterations": 0}, "pso.stall_iterations"),
-    ({"variant": "ring"}, "pso.variant"),
-    ({"dms_swarm_size": 0}, "pso.dms_swarm_size"),
-    ({"dms_regroup_period": 0}, "pso.dms_regroup_period"),
-    ({"dms_global_fraction": 1.5}, "pso.dms_global_fraction"),
+    ({"n_particles": 0}, "n_particles"),
+    ({"n_particles": 2.5}, "n_particles"),
+    ({"n_particles": True}, "n_particles"),
+    ({"max_iter": 0}, "max_iter"),
+    ({"inertia": -0.1}, "inertia"),
+    ({"inertia": float("nan")}, "inertia"),
+    ({"inertia_damping": 0.0}, "inertia_damping"),
+    ({"inertia_damping": 1.5}, "inertia_damping"),
+    ({"c1": -1.0}, "c1"),
+    ({"c2": "1.5"}, "c2"),
+    ({"velocity_clamp": 0.0}, "velocity_clamp"),
+    ({"target_cost": float("inf")}, "target_cost"),
+    ({"stall_iterations": 0}, "stall_iterations"),
+    ({"variant": "ring"}, "variant"),
+    ({"dms_swarm_size": 0}, "dms_swarm_size"),
+    ({"dms_regroup_period": 0}, "dms_regroup_period"),
+    ({"dms_global_fraction": 1.5}, "dms_global_fraction"),
 ]
 
 
@@ -179,25 +179,25 @@ BAD_OPTIONS = [
 def test_invalid_pso_options(kw, field):
     with pytest.raises(OptionsError) as info:
         PSOOptions(**kw)
-    assert field in str(info.value)
+    assert info.value.field == field  # bare: the options object names its own field
     assert isinstance(info.value, ValueError)
     # through plan() too, before any work
     with pytest.raises(OptionsError) as info2:
         hp.plan("yarpiz", method="pso", seed=0, options={"pso": kw}, optimality_gap=False)
-    assert field in str(info2.value)
+    assert info2.value.field == f"pso.pso.{field}"  # method, nested options, field
 
 
 @pytest.mark.parametrize(
     "options,field",
     [
-        ({"bogus": 1}, "options.bogus"),
-        ({"pso": {"bogus": 1}}, "pso.bogus"),
+        ({"bogus": 1}, "pso.bogus"),
+        ({"pso": {"bogus": 1}}, "pso.pso.bogus"),
         ({"n_free": -1}, "n_free"),
         ({"n_samples": 1}, "n_samples"),
         ({"curve": "nurbs"}, "curve"),
         ({"beta": -1.0}, "beta"),
         ({"margin": -0.1}, "margin"),
-        ([1, 2], "options"),
+        ([1, 2], "SeedPlannerOptions"),
     ],
 )
 def test_invalid_plan_options(options, field):

@@ -8,6 +8,7 @@ from importlib import resources
 import numpy as np
 
 from ..errors import OptionsError, ScenarioError
+from ..options import Int
 from ..scenario import Scenario
 from ..world import Circle, World
 
@@ -58,8 +59,7 @@ def random_scenario(
     start or the goal is drawn again, so both ends are valid (circles may overlap each other, and
     the goal may be walled off in dense worlds). Start and goal default to 5 % inside opposite corners.
     """
-    if isinstance(n_circles, bool) or not isinstance(n_circles, (int, np.integer)) or n_circles < 0:
-        raise OptionsError("n_circles", "an integer >= 0", n_circles)
+    Int(0)(n_circles, "n_circles")
     lo, hi = radius_range
     if not (0 < lo <= hi):
         raise OptionsError("radius_range", "0 < low <= high", radius_range)

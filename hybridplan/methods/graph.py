@@ -9,19 +9,18 @@ so that the exact polyline certificate, which is strict, can accept it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 from ..certified_result import certified_result
 from ..errors import ScenarioError
+from ..options import Real, option, options_dataclass
 from .registry import register_method
 from ..result import PlanResult, Status
 from ..scenario import Scenario
-from ..validation import check_float
 
 __all__ = ["GraphOptions", "run_graph"]
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class GraphOptions:
     """Options of method ``graph``.
 
@@ -34,13 +33,8 @@ class GraphOptions:
         Extra clearance, metres; ``None`` means 1e-9 of the world's scale.
     """
 
-    max_angle_step: float = 0.02
-    margin: float | None = None
-
-    def __post_init__(self):
-        check_float(self.max_angle_step, "max_angle_step", 0.0, 0.5, open_low=True)
-        if self.margin is not None:
-            check_float(self.margin, "margin", 0.0)
+    max_angle_step: float = option(0.02, Real(0.0, 0.5, open_low=True))
+    margin: float | None = option(None, Real(0.0, optional=True))
 
 
 _STATUS = {"unreachable": Status.INFEASIBLE, "start_blocked": Status.INVALID_QUERY, "goal_blocked": Status.INVALID_QUERY}

@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
-import numpy as np
-
-from ..errors import OptionsError
+from ..options import Int, OneOf, Points, Real, fail, nested, option, options_dataclass
 from .swarm import SeedPlannerOptions
-from .registry import coerce_options
 from ..search.corridor_refine import CorridorOptions
 from ..search.refine import RefineOptions
-from ..validation import check_float
 
 __all__ = ["HybridOptions", "RefineMethodOptions", "GraphRefineOptions", "PSO_TIME_SHARE"]
 
@@ -20,15 +15,7 @@ __all__ = ["HybridOptions", "RefineMethodOptions", "GraphRefineOptions", "PSO_TI
 PSO_TIME_SHARE = 0.6
 
 
-def _coerce(value: Any, typ: type, name: str):
-    if value is None or isinstance(value, Mapping):
-        return coerce_options(typ, value, name)
-    if not isinstance(value, typ):
-        raise OptionsError(name, f"a {typ.__name__} or a dict of its fields", value)
-    return value
-
-
-@dataclass(frozen=True)
+@options_dataclass
 class HybridOptions:
     """Options of method ``hybrid`` (:mod:`hybridplan.methods.hybrid`).
 
@@ -40,7 +27,7 @@ class HybridOptions:
         The corridor refinement of every route (see
         :class:`hybridplan.search.corridor_refine.CorridorOptions`).
     refine : RefineOptions
-        The IPOPT refinement (see :class:`hybridplan.refine.RefineOptions`): the curvature polish,
+        The IPOPT refinement (see :class:`hybridplan.search.refine.RefineOptions`): the curvature polish,
         the refinement of Dubins-joined routes, and the fallback on occupancy grids.
 
     The remaining options steer only that IPOPT fallback (:func:`run_nlp_hybrid`, used when no
@@ -66,27 +53,15 @@ class HybridOptions:
         certified path kept. ``None`` turns the check off (the seed method's route stands).
     """
 
-    pso: SeedPlannerOptions = field(default_factory=SeedPlannerOptions)
-    refine: RefineOptions = field(default_factory=RefineOptions)
-    multistart: int = 1
-    fallback: str = "graph"
-    route_tolerance: float | None = 0.005
-    corridor: CorridorOptions = field(default_factory=CorridorOptions)
-
-    def __post_init__(self):
-        object.__setattr__(self, "pso", _coerce(self.pso, SeedPlannerOptions, "pso"))
-        object.__setattr__(self, "corridor", _coerce(self.corridor, CorridorOptions, "corridor"))
-        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
-        m = self.multistart
-        if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not (1 <= m <= 64):
-            raise OptionsError("multistart", "an integer in [1, 64]", m)
-        if self.fallback not in ("graph", "none"):
-            raise OptionsError("fallback", "'graph' or 'none'", self.fallback)
-        if self.route_tolerance is not None:
-            check_float(self.route_tolerance, "route_tolerance", 0.0)
+    pso: SeedPlannerOptions = nested(SeedPlannerOptions)
+    refine: RefineOptions = nested(RefineOptions)
+    multistart: int = option(1, Int(1, 64))
+    fallback: str = option("graph", OneOf(("graph", "none")))
+    route_tolerance: float | None = option(0.005, Real(0.0, optional=True))
+    corridor: CorridorOptions = nested(CorridorOptions)
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class RefineMethodOptions:
     """Options of method ``refine``.
 
@@ -98,43 +73,28 @@ class RefineMethodOptions:
     degree : int, default 3
         Degree of the initial B-spline.
     refine : RefineOptions
+        The IPOPT refinement (see :class:`hybridplan.search.refine.RefineOptions`).
     """
 
-    initial_control_points: Any = None
-    degree: int = 3
-    refine: RefineOptions = field(default_factory=RefineOptions)
+    initial_control_points: Any = option(None, Points(2, optional=True))
+    degree: int = option(3, Int(1))
+    refine: RefineOptions = nested(RefineOptions)
 
-    def __post_init__(self):
-        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
-        d = self.degree
-        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
-            raise OptionsError("degree", "an integer >= 1", d)
-        cp = self.initial_control_points
-        if cp is not None:
-            try:
-                arr = np.asarray(cp, dtype=float)
-            except (TypeError, ValueError):
-                raise OptionsError("initial_control_points", "a sequence of (x, y) points", cp) from None
-            if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2:
-                raise OptionsError("initial_control_points", "an array of shape (n, 2), n >= 2", arr.shape)
-            if not np.all(np.isfinite(arr)):
-                raise OptionsError("initial_control_points", "finite coordinates", cp)
-            if len(arr) < d + 1 and len(arr) != 2:
-                raise OptionsError("initial_control_points", f"at least degree + 1 = {d + 1} points", len(arr))
-            # stored as nested tuples: hashable, and JSON-friendly in the result's options
-            object.__setattr__(self, "initial_control_points", tuple((float(x), float(y)) for x, y in arr))
+    def _check(self):
+        cp, d = self.initial_control_points, self.degree
+        if cp is not None and len(cp) < d + 1 and len(cp) != 2:
+            fail("initial_control_points", f"at least degree + 1 = {d + 1} points", len(cp))
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class GraphRefineOptions:
     """Options of method ``graph+refine``.
 
     Attributes
     ----------
     refine : RefineOptions
+        The IPOPT refinement of the exact tangent-graph path (see
+        :class:`hybridplan.search.refine.RefineOptions`).
     """
 
-    refine: RefineOptions = field(default_factory=RefineOptions)
-
-    def __post_init__(self):
-        object.__setattr__(self, "refine", _coerce(self.refine, RefineOptions, "refine"))
+    refine: RefineOptions = nested(RefineOptions)

@@ -8,7 +8,7 @@ The registry is declarative: :data:`METHODS` names, for every method, its entry 
 the module of the method asked for (``plan(method="pso")`` loads neither the OMPL baselines nor
 the hybrid method's modules; the default method does not load the OMPL baselines), and the options
 type is resolved only when needed (:func:`options_type`). :func:`method_names` and names missing from the
-table load every method module named in the table.
+table load every method module named in the table. :func:`show_options` lists a method's options.
 """
 
 from __future__ import annotations
@@ -16,12 +16,13 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
-from ..errors import OptionsError, UnknownMethodError
+from ..errors import UnknownMethodError
+from ..options import coerce, describe
 
 __all__ = ["Method", "METHODS", "register_method", "get_method", "method_names", "options_type",
-           "coerce_options"]
+           "coerce_options", "show_options"]
 
 _OMPL = "hybridplan.methods.ompl"
 
@@ -127,19 +128,47 @@ def options_type(name: str) -> type:
     return get_method(name).options_type
 
 
-def coerce_options(options_type: type, options: Any, field_prefix: str = "options"):
-    """An ``options_type`` instance from ``None``, an instance, or a mapping of its fields.
+#: ``coerce_options(options_type, value, field=None)``: the one coercion of :mod:`hybridplan.options`
+coerce_options = coerce
 
-    Unknown keys raise :class:`OptionsError` naming the key and listing the known ones.
+
+def _method_text(name: str) -> str:
+    typ = options_type(name)
+    lines = [f"{name}: {get_method(name).description}", f"  options: {typ.__module__}.{typ.__name__}"]
+    for row in describe(typ):
+        indent = "    " + "  " * row.depth
+        # nested options list their own fields (with the defaults they take here) below them
+        default = "fields below" if dataclasses.is_dataclass(row.default) else f"default {row.default!r}"
+        lines.append(f"{indent}{row.name} : {row.type}, {default}")
+        if row.description:
+            lines.append(f"{indent}    {row.description}")
+    return "\n".join(lines)
+
+
+def show_options(method: str | None = None, disp: bool = False) -> str:
+    """The options of a method, as text (in the manner of ``scipy.optimize.show_options``).
+
+    Parameters
+    ----------
+    method : str, optional
+        A registered method name; ``None`` lists every method.
+    disp : bool, default False
+        Also print the text.
+
+    Returns
+    -------
+    str
+        For each method: its name and description, its options type, and every field (nested
+        options expanded, dotted as ``plan(options=...)`` takes them) with its type, its default and
+        a one-line description.
+
+    Raises
+    ------
+    UnknownMethodError
+        ``method`` is not registered.
     """
-    if options is None:
-        return options_type()
-    if isinstance(options, options_type):
-        return options
-    if isinstance(options, Mapping):
-        known = {f.name for f in dataclasses.fields(options_type)}
-        for key in options:
-            if key not in known:
-                raise OptionsError(f"{field_prefix}.{key}", f"one of {sorted(known)}", key, detail="unknown option")
-        return options_type(**options)
-    raise OptionsError(field_prefix, f"None, a {options_type.__name__} or a dict of its fields", options)
+    names = method_names() if method is None else [get_method(method).name]
+    text = "\n\n".join(_method_text(n) for n in names)
+    if disp:
+        print(text)
+    return text

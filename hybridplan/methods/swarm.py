@@ -13,25 +13,28 @@ spline, the Yarpiz model) and ``dms-pso`` (B-spline with DMS-PSO).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..certified_result import certified_result
 from ..search.cost import DEFAULT_BETA, seed_cost, seed_cost_xy
 from ..curves import CURVE_KINDS, CurveFamily, curve_family
-from ..errors import OptionsError
+from ..options import Int, OneOf, Real, nested, option, options_dataclass
 from ..search.pso import PSOOptions, pso
-from .registry import coerce_options, register_method
-from ..validation import check_float, check_int
+from .registry import register_method
 from ..result import PlanResult, Status
 from ..scenario import Scenario
 
-__all__ = ["SeedPlannerOptions", "SearchOutcome", "search", "run_pso"]
+__all__ = ["SeedPlannerOptions", "BezierPSOOptions", "SplinePSOOptions", "DMSPSOOptions", "SearchOutcome",
+           "search", "run_pso", "run_pso_bezier", "run_pso_spline", "run_dms_pso"]
 
 
-@dataclass(frozen=True)
+#: the curve family's check, shared by the options types that only change its default
+_CURVE = OneOf(CURVE_KINDS)
+
+
+@options_dataclass
 class SeedPlannerOptions:
     """Options of the seed method (defaults: the seed paper's).
 
@@ -56,48 +59,34 @@ class SeedPlannerOptions:
         The swarm's settings (a dict of its fields is accepted).
     """
 
-    curve: str = "bspline"
-    n_free: int = 3
-    degree: int = 3
-    n_samples: int = 100
-    beta: float = DEFAULT_BETA
-    margin: float | None = None
-    pso: PSOOptions = field(default_factory=PSOOptions)
-
-    def __post_init__(self):
-        if self.curve not in CURVE_KINDS:
-            raise OptionsError("curve", f"one of {CURVE_KINDS}", self.curve)
-        check_int(self.n_free, "n_free", 0)
-        check_int(self.degree, "degree", 1)
-        check_int(self.n_samples, "n_samples", 2)
-        check_float(self.beta, "beta", 0.0)
-        if self.margin is not None:
-            check_float(self.margin, "margin", 0.0)
-        if isinstance(self.pso, Mapping) or self.pso is None:
-            object.__setattr__(self, "pso", coerce_options(PSOOptions, self.pso, "pso"))
-        elif not isinstance(self.pso, PSOOptions):
-            raise OptionsError("pso", "a PSOOptions or a dict of its fields", self.pso)
+    curve: str = option("bspline", _CURVE)
+    n_free: int = option(3, Int(0))
+    degree: int = option(3, Int(1))
+    n_samples: int = option(100, Int(2))
+    beta: float = option(DEFAULT_BETA, Real(0.0))
+    margin: float | None = option(None, Real(0.0, optional=True))
+    pso: PSOOptions = nested(PSOOptions)
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class BezierPSOOptions(SeedPlannerOptions):
     """:class:`SeedPlannerOptions` with ``curve="bezier"``."""
 
-    curve: str = "bezier"
+    curve: str = option("bezier", _CURVE)
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class SplinePSOOptions(SeedPlannerOptions):
     """:class:`SeedPlannerOptions` with ``curve="spline"``."""
 
-    curve: str = "spline"
+    curve: str = option("spline", _CURVE)
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class DMSPSOOptions(SeedPlannerOptions):
     """:class:`SeedPlannerOptions` with ``pso.variant="dms"``."""
 
-    pso: PSOOptions = field(default_factory=lambda: PSOOptions(variant="dms"))
+    pso: PSOOptions = nested(PSOOptions, lambda: PSOOptions(variant="dms"))
 
 
 @dataclass
@@ -224,23 +213,20 @@ def _make_runner(method: str):
         return outcome_result(scenario, method, options, seed, s)
 
     run.__name__ = f"run_{method.replace('-', '_')}"
+    run.__qualname__ = run.__name__
     run.__doc__ = f"Run method ``{method}``: the seed PSO (see :func:`search`), certified."
     return run
 
 
-run_pso = register_method(
-    "pso", SeedPlannerOptions, randomised=True,
-    description="the seed method: global-best PSO over 3 free B-spline control points",
-)(_make_runner("pso"))
-register_method(
-    "pso-bezier", BezierPSOOptions, randomised=True,
-    description="PSO over the via points of a composite C1 cubic Bezier curve",
-)(_make_runner("pso-bezier"))
-register_method(
-    "pso-spline", SplinePSOOptions, randomised=True,
-    description="PSO over the via points of an interpolating cubic spline (the Yarpiz model)",
-)(_make_runner("pso-spline"))
-register_method(
-    "dms-pso", DMSPSOOptions, randomised=True,
-    description="Liang & Suganthan's dynamic multi-swarm PSO over B-spline control points",
-)(_make_runner("dms-pso"))
+#: the methods of this module: name -> (options type, description)
+_METHODS = {
+    "pso": (SeedPlannerOptions, "the seed method: global-best PSO over 3 free B-spline control points"),
+    "pso-bezier": (BezierPSOOptions, "PSO over the via points of a composite C1 cubic Bezier curve"),
+    "pso-spline": (SplinePSOOptions, "PSO over the via points of an interpolating cubic spline (the Yarpiz model)"),
+    "dms-pso": (DMSPSOOptions, "Liang & Suganthan's dynamic multi-swarm PSO over B-spline control points"),
+}
+for _name, (_type, _description) in _METHODS.items():
+    # module attributes named as in the registry's table (``run_pso``, ``run_pso_bezier``, ...)
+    _run = register_method(_name, _type, randomised=True, description=_description)(_make_runner(_name))
+    globals()[_run.__name__] = _run
+del _name, _type, _description, _run

@@ -28,10 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..curves import BSplineCurve
-from ..errors import OptionsError
 from ..geometry.separation import convex_obstacles, separating_planes
 from ..scenario import Scenario
-from ..validation import check_float, check_int
+from ..options import Int, OneOf, Real, fail, option, options_dataclass
 from ..curves import bezier_matrices, clamped_uniform_knots
 from .corridor import route_control_points, span_constraints, span_sets
 from .corridor_qp import energy, solve_corridor_qp
@@ -48,7 +47,7 @@ ROUNDING = 1e-14
 PATIENCE = 2
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class CorridorOptions:
     """Options of the corridor refinement.
 
@@ -63,40 +62,34 @@ class CorridorOptions:
         Obstacles within this fraction of the world's diagonal of a span get a plane; the trust
         region never lets a point move farther.
     max_iterations : int, default 60
+        Most QP solves.
     tol : float, default 1e-5
         Stop when an iteration lowers the energy by less than this fraction.
     smoothing : float, default 0.01
         Weight of the control polygon's bending energy beside its length energy.
     margin : float, default 1e-8
         Every plane and bound is tightened by this fraction of the world's diagonal.
-    qp_solver : {"highs", "daqp", "qpoases"}, default "daqp"
-        CasADi conic plugin for the QP.
+    qp_solver : {"piqp", "daqp", "highs", "qpoases"}, default "piqp"
+        QP solver: PIQP, or a CasADi conic plugin.
+    objective : {"length", "energy"}, default "length"
+        What the iterations lower: ``"length"``, the curve's length (segment-reweighted QPs,
+        stopping on the curve's own length; needs ``qp_solver="piqp"``), or ``"energy"``, the
+        control polygon's length and bending energies.
     """
 
-    control_spacing: float = 0.02
-    rows_per_point: int = 12
-    reach: float = 0.01
-    max_iterations: int = 60
-    tol: float = 1e-5
-    smoothing: float = 0.01
-    margin: float = 1e-8
-    qp_solver: str = "piqp"
-    objective: str = "length"
+    control_spacing: float = option(0.02, Real(0.0, open_low=True))
+    rows_per_point: int = option(12, Int(1))
+    reach: float = option(0.01, Real(0.0, open_low=True))
+    max_iterations: int = option(60, Int(0))
+    tol: float = option(1e-5, Real(0.0))
+    smoothing: float = option(0.01, Real(0.0))
+    margin: float = option(1e-8, Real(0.0))
+    qp_solver: str = option("piqp", OneOf(_QP_SOLVERS))
+    objective: str = option("length", OneOf(("length", "energy")))
 
-    def __post_init__(self):
-        check_float(self.control_spacing, "control_spacing", 0.0, open_low=True)
-        check_int(self.rows_per_point, "rows_per_point", 1)
-        check_float(self.reach, "reach", 0.0, open_low=True)
-        check_int(self.max_iterations, "max_iterations", 0)
-        check_float(self.tol, "tol", 0.0)
-        check_float(self.smoothing, "smoothing", 0.0)
-        check_float(self.margin, "margin", 0.0)
-        if self.qp_solver not in _QP_SOLVERS:
-            raise OptionsError("qp_solver", f"one of {list(_QP_SOLVERS)}", self.qp_solver)
-        if self.objective not in ("length", "energy"):
-            raise OptionsError("objective", "'length' or 'energy'", self.objective)
+    def _check(self):
         if self.objective == "length" and self.qp_solver != "piqp":
-            raise OptionsError("objective", "'energy' with a CasADi QP solver (reweighting needs PIQP)", self.objective)
+            fail("objective", "'energy' with a CasADi QP solver (reweighting needs PIQP)", self.objective)
 
 
 @dataclass

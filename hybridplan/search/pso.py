@@ -14,22 +14,23 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import OptionsError
-from ..validation import check_float, check_int
+from ..options import Int, OneOf, Real, option, options_dataclass
 
 __all__ = ["PSOOptions", "PSOOutcome", "pso", "PSO_VARIANTS"]
 
 PSO_VARIANTS = ("gbest", "dms")
 
 
-@dataclass(frozen=True)
+@options_dataclass
 class PSOOptions:
     """Settings of the swarm (defaults: the seed paper's).
 
     Attributes
     ----------
     n_particles : int, default 50
+        Particles in the swarm.
     max_iter : int, default 100
+        Most iterations.
     inertia : float, default 1.0
         Inertia weight ``w`` of the first iteration.
     inertia_damping : float, default 0.98
@@ -47,41 +48,26 @@ class PSOOptions:
         own best, are regrouped at random every ``dms_regroup_period`` iterations, and the last
         ``dms_global_fraction`` of the iterations run as one global-best swarm.
     dms_swarm_size : int, default 3
+        Particles per sub-swarm of DMS-PSO.
     dms_regroup_period : int, default 5
+        Iterations between two random regroupings of DMS-PSO's sub-swarms.
     dms_global_fraction : float, default 0.1
+        Share of the iterations, at the end, that DMS-PSO runs as one global-best swarm.
     """
 
-    n_particles: int = 50
-    max_iter: int = 100
-    inertia: float = 1.0
-    inertia_damping: float = 0.98
-    c1: float = 1.5
-    c2: float = 1.5
-    velocity_clamp: float = 0.1
-    target_cost: float | None = None
-    stall_iterations: int | None = None
-    variant: str = "gbest"
-    dms_swarm_size: int = 3
-    dms_regroup_period: int = 5
-    dms_global_fraction: float = 0.1
-
-    def __post_init__(self):
-        check_int(self.n_particles, "pso.n_particles", 1)
-        check_int(self.max_iter, "pso.max_iter", 1)
-        check_float(self.inertia, "pso.inertia", 0.0)
-        check_float(self.inertia_damping, "pso.inertia_damping", 0.0, 1.0, open_low=True)
-        check_float(self.c1, "pso.c1", 0.0)
-        check_float(self.c2, "pso.c2", 0.0)
-        check_float(self.velocity_clamp, "pso.velocity_clamp", 0.0, open_low=True)
-        if self.target_cost is not None:
-            check_float(self.target_cost, "pso.target_cost")
-        if self.stall_iterations is not None:
-            check_int(self.stall_iterations, "pso.stall_iterations", 1)
-        if self.variant not in PSO_VARIANTS:
-            raise OptionsError("pso.variant", f"one of {PSO_VARIANTS}", self.variant)
-        check_int(self.dms_swarm_size, "pso.dms_swarm_size", 1)
-        check_int(self.dms_regroup_period, "pso.dms_regroup_period", 1)
-        check_float(self.dms_global_fraction, "pso.dms_global_fraction", 0.0, 1.0)
+    n_particles: int = option(50, Int(1))
+    max_iter: int = option(100, Int(1))
+    inertia: float = option(1.0, Real(0.0))
+    inertia_damping: float = option(0.98, Real(0.0, 1.0, open_low=True))
+    c1: float = option(1.5, Real(0.0))
+    c2: float = option(1.5, Real(0.0))
+    velocity_clamp: float = option(0.1, Real(0.0, open_low=True))
+    target_cost: float | None = option(None, Real(optional=True))
+    stall_iterations: int | None = option(None, Int(1, optional=True))
+    variant: str = option("gbest", OneOf(PSO_VARIANTS))
+    dms_swarm_size: int = option(3, Int(1))
+    dms_regroup_period: int = option(5, Int(1))
+    dms_global_fraction: float = option(0.1, Real(0.0, 1.0))
 
 
 @dataclass

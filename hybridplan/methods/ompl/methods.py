@@ -7,7 +7,7 @@ import inspect
 import numpy as np
 
 from ...certified_result import certified_result
-from ...errors import OptionsError
+from ...options import fail
 from ..registry import register_method
 from ...result import PlanResult, Status
 from ...scenario import Scenario
@@ -21,12 +21,12 @@ from .options import _DESCRIPTIONS, CURVED_PLANNERS, PLANNERS, OMPLOptions
 
 def _run(planner: str, scenario: Scenario, options: OMPLOptions, *, seed, time_limit, callback) -> PlanResult:
     if not isinstance(options, OMPLOptions):
-        raise OptionsError("options", "an OMPLOptions", options)
+        fail(planner, "an OMPLOptions", options)
     if planner == "prmstar" and options.max_iterations is not None:
-        raise OptionsError(
-            "options.max_iterations", "None for prmstar (PRM* needs a C++ timer as termination condition)",
-            options.max_iterations,
-        )
+        # OMPLOptions is shared by every OMPL method: a rule of one method is checked here, named
+        # with the method like the errors of plan()
+        fail(f"{planner}.max_iterations", "None for prmstar (PRM* needs a C++ timer as termination condition)",
+             options.max_iterations)
     budget = float(time_limit) if time_limit is not None else float(options.time_limit)
     where, reason = _where(options)
     out = None

@@ -2,14 +2,7 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from numbers import Integral, Real
-from typing import Any
-
-import numpy as np
-
-from ...errors import OptionsError
+from ...options import Bool, Int, OneOf, Real, option, options_dataclass
 
 __all__ = ["OMPLOptions", "PLANNERS", "CURVED_PLANNERS"]
 
@@ -55,15 +48,11 @@ _MOTION_CHECKS = ("exact", "ompl")
 _OMPL_SEED_MODULUS = 2**32 - 1
 
 
-def _is_number(x: Any) -> bool:
-    return isinstance(x, Real) and not isinstance(x, bool)
+#: a finite number > 0 (a time, a length)
+_POSITIVE = Real(0.0, open_low=True)
 
 
-def _is_int(x: Any) -> bool:
-    return isinstance(x, Integral) and not isinstance(x, bool)
-
-
-@dataclass(frozen=True)
+@options_dataclass
 class OMPLOptions:
     """Options of the OMPL baselines (``rrtstar``, ``informed_rrtstar``, ``bitstar``, ``prmstar``, ``rrtconnect``).
 
@@ -126,51 +115,16 @@ class OMPLOptions:
         ``FAILED`` after the same time.
     """
 
-    time_limit: float = 1.0
-    range: float | None = None
-    goal_bias: float | None = None
-    objective: str = "length"
-    simplify: bool = False
-    isolation: str = "process"
-    motion_check: str = "exact"
-    check_resolution: float | None = None
-    interpolate: int | None = None
-    max_iterations: int | None = None
-    goal_headings: int = 16
-    default_turning_radius: float = 0.05
-    worker_slack: float = 30.0
-
-    def __post_init__(self):
-        def positive(name, value, *, optional):
-            if value is None and optional:
-                return
-            if not _is_number(value) or not math.isfinite(float(value)) or float(value) <= 0:
-                raise OptionsError(f"options.{name}", ("None or " if optional else "") + "a finite number > 0", value)
-
-        positive("time_limit", self.time_limit, optional=False)
-        positive("range", self.range, optional=True)
-        positive("worker_slack", self.worker_slack, optional=False)
-        positive("default_turning_radius", self.default_turning_radius, optional=False)
-        if not _is_int(self.goal_headings) or self.goal_headings < 1:
-            raise OptionsError("options.goal_headings", "an integer >= 1", self.goal_headings)
-        if self.goal_bias is not None and (
-            not _is_number(self.goal_bias) or not (0.0 <= float(self.goal_bias) <= 1.0)
-        ):
-            raise OptionsError("options.goal_bias", "None or a number in [0, 1]", self.goal_bias)
-        if self.objective not in _OBJECTIVES:
-            raise OptionsError("options.objective", f"one of {list(_OBJECTIVES)}", self.objective)
-        if not isinstance(self.simplify, (bool, np.bool_)):
-            raise OptionsError("options.simplify", "a bool", self.simplify)
-        if self.isolation not in _ISOLATIONS:
-            raise OptionsError("options.isolation", f"one of {list(_ISOLATIONS)}", self.isolation)
-        if self.motion_check not in _MOTION_CHECKS:
-            raise OptionsError("options.motion_check", f"one of {list(_MOTION_CHECKS)}", self.motion_check)
-        if self.check_resolution is not None and (
-            not _is_number(self.check_resolution) or not (0.0 < float(self.check_resolution) <= 1.0)
-        ):
-            raise OptionsError("options.check_resolution", "None or a number in (0, 1]", self.check_resolution)
-        if self.interpolate is not None and (not _is_int(self.interpolate) or self.interpolate < 2):
-            raise OptionsError("options.interpolate", "None or an integer >= 2", self.interpolate)
-        if self.max_iterations is not None and (not _is_int(self.max_iterations) or self.max_iterations < 1):
-            raise OptionsError("options.max_iterations", "None or an integer >= 1", self.max_iterations)
-
+    time_limit: float = option(1.0, _POSITIVE)
+    range: float | None = option(None, Real(0.0, open_low=True, optional=True))
+    goal_bias: float | None = option(None, Real(0.0, 1.0, optional=True))
+    objective: str = option("length", OneOf(_OBJECTIVES))
+    simplify: bool = option(False, Bool())
+    isolation: str = option("process", OneOf(_ISOLATIONS))
+    motion_check: str = option("exact", OneOf(_MOTION_CHECKS))
+    check_resolution: float | None = option(None, Real(0.0, 1.0, open_low=True, optional=True))
+    interpolate: int | None = option(None, Int(2, optional=True))
+    max_iterations: int | None = option(None, Int(1, optional=True))
+    goal_headings: int = option(16, Int(1))
+    default_turning_radius: float = option(0.05, _POSITIVE)
+    worker_slack: float = option(30.0, _POSITIVE)

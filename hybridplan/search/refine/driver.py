@@ -16,7 +16,7 @@ import numpy as np
 
 from ...certify import Certificate, certify_curve
 from ...curves import BSplineCurve
-from ...errors import OptionsError
+from ...options import fail
 from ...geometry.distance_field import SMOOTH_CUBIC_ERROR
 from ...scenario import Scenario
 from .cache import _get_solver, _grid_crop, _grid_field
@@ -93,7 +93,7 @@ def refine(
         Plain data; the curve is certified only if ``certified`` is true.
     """
     if not isinstance(options, RefineOptions):
-        raise OptionsError("refine", "a RefineOptions", options)
+        fail("options", "a RefineOptions", options)
     t_setup = time.perf_counter()
     timings = {"setup": 0.0, "nlp_build": 0.0, "solve": 0.0, "certify": 0.0}
     world = scenario.world

@@ -10,14 +10,17 @@ from dataclasses import dataclass, field
 
 from ...certify import Certificate
 from ...curves import BSplineCurve
-from ...errors import OptionsError
-from ...validation import is_int, is_real
+from ...options import Int, Real, fail, option, options_dataclass
 
 #: control-point counts the automatic rule rounds up to, so that NLP shapes recur across plans
 N_CTRL_BUCKETS = (12, 16, 24, 32, 48, 64, 96, 128)
 
 
-@dataclass(frozen=True)
+#: a tangent direction in radians, or ``None`` (free)
+_HEADING = Real(optional=True, expected="None or a finite angle in radians")
+
+
+@options_dataclass
 class RefineOptions:
     """Options of :func:`refine` (and of the ``refine`` stage of ``hybrid``).
 
@@ -69,68 +72,29 @@ class RefineOptions:
         IPOPT verbosity (0 silent).
     """
 
-    n_ctrl: int | None = None
-    degree: int = 3
-    samples_per_ctrl: int = 4
-    n_samples: int | None = None
-    k_nearest: int = 3
-    k_polygon: int = 2
-    margin: float | None = None
-    bending_weight: float = 0.0
-    curvature_safety: float = 0.98
-    start_heading: float | None = None
-    goal_heading: float | None = None
-    polygon_sharpness: float = 2000.0
-    max_speed_ratio: float = 3.0
-    max_rounds: int = 6
-    trust_floor: float = 1.0
-    repair_passes: int = 4
-    max_iter: int = 200
-    tol: float = 1e-8
-    print_level: int = 0
+    n_ctrl: int | None = option(None, Int(4, optional=True))
+    degree: int = option(3, Int(2, 5))
+    samples_per_ctrl: int = option(4, Int(2))
+    n_samples: int | None = option(None, Int(8, optional=True))
+    k_nearest: int = option(3, Int(1, 32))
+    k_polygon: int = option(2, Int(1, 32))
+    margin: float | None = option(None, Real(0.0, optional=True))
+    bending_weight: float = option(0.0, Real(0.0))
+    curvature_safety: float = option(0.98, Real(0.0, 1.0, open_low=True))
+    start_heading: float | None = option(None, _HEADING)
+    goal_heading: float | None = option(None, _HEADING)
+    polygon_sharpness: float = option(2000.0, Real(0.0, open_low=True))
+    max_speed_ratio: float = option(3.0, Real(1.0, open_low=True))
+    max_rounds: int = option(6, Int(1))
+    trust_floor: float = option(1.0, Real(0.0, open_low=True))
+    repair_passes: int = option(4, Int(0))
+    max_iter: int = option(200, Int(1))
+    tol: float = option(1e-8, Real(0.0, open_low=True))
+    print_level: int = option(0, Int(0, 12))
 
-    def __post_init__(self):
-        f = "refine."
-        if self.n_ctrl is not None and (not is_int(self.n_ctrl) or self.n_ctrl < 4):
-            raise OptionsError(f + "n_ctrl", "None or an integer >= 4", self.n_ctrl)
-        if not is_int(self.degree) or not (2 <= self.degree <= 5):
-            raise OptionsError(f + "degree", "an integer in [2, 5]", self.degree)
+    def _check(self):
         if self.n_ctrl is not None and self.n_ctrl < self.degree + 1:
-            raise OptionsError(f + "n_ctrl", f"at least degree + 1 = {self.degree + 1}", self.n_ctrl)
-        if not is_int(self.samples_per_ctrl) or self.samples_per_ctrl < 2:
-            raise OptionsError(f + "samples_per_ctrl", "an integer >= 2", self.samples_per_ctrl)
-        if self.n_samples is not None and (not is_int(self.n_samples) or self.n_samples < 8):
-            raise OptionsError(f + "n_samples", "None or an integer >= 8", self.n_samples)
-        if not is_int(self.k_nearest) or not (1 <= self.k_nearest <= 32):
-            raise OptionsError(f + "k_nearest", "an integer in [1, 32]", self.k_nearest)
-        if not is_int(self.k_polygon) or not (1 <= self.k_polygon <= 32):
-            raise OptionsError(f + "k_polygon", "an integer in [1, 32]", self.k_polygon)
-        if self.margin is not None and (not is_real(self.margin) or self.margin < 0):
-            raise OptionsError(f + "margin", "None or a number >= 0", self.margin)
-        if not is_real(self.bending_weight) or self.bending_weight < 0:
-            raise OptionsError(f + "bending_weight", "a number >= 0", self.bending_weight)
-        if not is_real(self.curvature_safety) or not (0 < self.curvature_safety <= 1):
-            raise OptionsError(f + "curvature_safety", "a number in (0, 1]", self.curvature_safety)
-        for name in ("start_heading", "goal_heading"):
-            v = getattr(self, name)
-            if v is not None and not is_real(v):
-                raise OptionsError(f + name, "None or a finite angle in radians", v)
-        if not is_real(self.polygon_sharpness) or self.polygon_sharpness <= 0:
-            raise OptionsError(f + "polygon_sharpness", "a number > 0", self.polygon_sharpness)
-        if not is_real(self.max_speed_ratio) or self.max_speed_ratio <= 1:
-            raise OptionsError(f + "max_speed_ratio", "a number > 1", self.max_speed_ratio)
-        if not is_real(self.trust_floor) or self.trust_floor <= 0:
-            raise OptionsError(f + "trust_floor", "a number > 0", self.trust_floor)
-        if not is_int(self.repair_passes) or self.repair_passes < 0:
-            raise OptionsError(f + "repair_passes", "an integer >= 0", self.repair_passes)
-        if not is_int(self.max_rounds) or self.max_rounds < 1:
-            raise OptionsError(f + "max_rounds", "an integer >= 1", self.max_rounds)
-        if not is_int(self.max_iter) or self.max_iter < 1:
-            raise OptionsError(f + "max_iter", "an integer >= 1", self.max_iter)
-        if not is_real(self.tol) or self.tol <= 0:
-            raise OptionsError(f + "tol", "a number > 0", self.tol)
-        if not is_int(self.print_level) or not (0 <= self.print_level <= 12):
-            raise OptionsError(f + "print_level", "an integer in [0, 12]", self.print_level)
+            fail("n_ctrl", f"at least degree + 1 = {self.degree + 1}", self.n_ctrl)
 
 
 @dataclass(frozen=True)
