@@ -272,7 +272,7 @@ def _names(options_type: type, prefix: str = "") -> Iterator[str]:
 
 
 def _suggestion(options_type: type, key: str) -> str | None:
-    """The known dotted name closest to ``key`` (by its last part), own fields first on a tie."""
+    """The known dotted name closest to ``key`` (compared by its last part; the first in field order on a tie)."""
     best, score = None, 0.0
     for name in _names(options_type):
         s = difflib.SequenceMatcher(None, key, name.rpartition(".")[2]).ratio()
@@ -281,7 +281,7 @@ def _suggestion(options_type: type, key: str) -> str | None:
     return best if score >= 0.6 else None
 
 
-def coerce(options_type: type, value: Any, field: str | None = None):
+def coerce(options_type: type, value: Any, field: str | None = None, *, label: str | None = None):
     """An ``options_type`` instance from ``None`` (the defaults), an instance, or a mapping of its fields.
 
     Parameters
@@ -291,8 +291,10 @@ def coerce(options_type: type, value: Any, field: str | None = None):
     value : None, options_type or mapping
     field : str, optional
         The dotted path of ``value`` (e.g. ``"hybrid.pso"``): errors of its fields are re-raised
-        with this prefix. ``None``: errors name the fields bare and a value of the wrong type is
-        reported as ``options``.
+        with this prefix. ``None``: errors name the fields bare.
+    label : str, optional
+        The name of ``value`` itself when it has the wrong type (default: ``field``, or
+        ``"options"`` without one); :func:`hybridplan.plan` names its ``options`` argument so.
 
     Raises
     ------
@@ -305,7 +307,7 @@ def coerce(options_type: type, value: Any, field: str | None = None):
     if isinstance(value, options_type):
         return value
     if not isinstance(value, Mapping):
-        fail(field or "options", f"None, a {options_type.__name__} or a dict of its fields", value)
+        fail(label or field or "options", f"None, a {options_type.__name__} or a dict of its fields", value)
     known = [f.name for f in dataclasses.fields(options_type) if f.init]
     for key in value:
         if key not in known:

@@ -130,7 +130,7 @@ def plan(
     """
     scen = as_scenario(scenario)
     m = get_method(method)
-    opts = coerce(m.options_type, options, m.name)
+    opts = coerce(m.options_type, options, m.name, label="options")
     seed = _check_seed(seed)
     time_limit = _check_time_limit(time_limit)
     if callback is not None and not callable(callback):

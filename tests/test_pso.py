@@ -197,7 +197,7 @@ def test_invalid_pso_options(kw, field):
         ({"curve": "nurbs"}, "curve"),
         ({"beta": -1.0}, "beta"),
         ({"margin": -0.1}, "margin"),
-        ([1, 2], "SeedPlannerOptions"),
+        ([1, 2], "options"),
     ],
 )
 def test_invalid_plan_options(options, field):
