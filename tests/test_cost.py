@@ -182,3 +182,106 @@ def test_longer_path_costs_more_without_obstacles():
     a = seed_cost(_line((1, 1), (9, 1), 50), w)
     b = seed_cost(_line((1, 1), (9, 9), 50), w)
     assert float(b.cost) > float(a.cost)
+
+
+# --------------------------------------------------------------------------------------------
+# the screened kernels (chunk balls, batched polygons, KD-tree) against brute force
+
+
+def _brute_cost(xy, world, clearance, beta):
+    """Cost of paths ``xy`` (2, batch, m): every sample against every obstacle, no screening."""
+    pts = np.stack([xy[0], xy[1]], axis=-1)
+    pen = []
+    for o in world.obstacles:
+        sd = o.signed_distance(pts)
+        pen.append(np.maximum(0.0, (clearance - sd) / (o.depth + clearance)))
+    v = np.sum(pen, axis=(0, 2)) / (pts.shape[1] * len(world.obstacles)) if pen else 0.0
+    v = v + np.mean(np.maximum(0.0, -world.bounds_margin(pts)) / (0.01 * world.size), axis=-1)
+    L = np.hypot(np.diff(xy[0], axis=1), np.diff(xy[1], axis=1)).sum(axis=1)
+    return L * (1 + beta * v)
+
+
+def _circles_world(n, seed):
+    rng = np.random.default_rng(seed)
+    obs = tuple(Circle(tuple(rng.uniform(0, 10, 2)), float(rng.uniform(0.1, 0.8))) for _ in range(n))
+    return World((0.0, 0.0, 10.0, 10.0), obs)
+
+
+def _mixed_world():
+    star = [(5 + (2.0 if k % 2 == 0 else 0.8) * np.cos(k * np.pi / 5),
+             5 + (2.0 if k % 2 == 0 else 0.8) * np.sin(k * np.pi / 5)) for k in range(10)]
+    obs = (Polygon(tuple(RECT)), Polygon(tuple(TRI)), Polygon(tuple(star)), Circle((8.0, 8.0), 1.2),
+           Polygon(((6.0, 0.5), (9.5, 0.5), (9.5, 2.5), (8.5, 2.5), (8.5, 1.5), (6.0, 1.5))))
+    return World((0.0, 0.0, 10.0, 10.0), obs)
+
+
+WORLDS = {
+    "few-circles": lambda: _circles_world(5, 0),
+    "circles": lambda: _circles_world(30, 1),
+    "many-circles": lambda: _circles_world(150, 2),
+    "mixed": _mixed_world,
+    "nonconvex-family": lambda: __import__("hybridplan.datasets", fromlist=["x"]).family_scenario("nonconvex", 1).world,
+}
+
+
+@pytest.mark.parametrize("world_name", sorted(WORLDS))
+@pytest.mark.parametrize("kind", ["bspline", "bezier", "spline"])
+@pytest.mark.parametrize("clearance", [0.0, 0.25])
+def test_swarm_cost_matches_brute_force(world_name, kind, clearance):
+    from hybridplan.curves import curve_family
+    from hybridplan.search.cost import SwarmCost, seed_cost_xy
+
+    w = WORLDS[world_name]()
+    x0, y0, x1, y1 = w.bounds
+    s = curve_family(kind, 5, 3).sample_matrix(100)
+    start, goal = np.array([x0 + 0.1, y0 + 0.2]), np.array([x1 - 0.3, y1 - 0.1])
+    rng = np.random.default_rng(7)
+    lo, hi = np.tile([x0, y0], 3), np.tile([x1, y1], 3)
+    x = rng.uniform(lo, hi, size=(40, 6))
+    x[:5] = np.clip(x[:5] * 0.01 + np.tile([5.0, 5.0], 3), lo, hi)   # bunched near the middle
+    x[5:8] = np.where(rng.random((3, 6)) < 0.5, lo, hi)              # on the box's faces
+    f = SwarmCost(w, s, start, goal, clearance, 100.0)
+    got = f(x)
+    xy = f.samples(x)
+    ref = _brute_cost(xy, w, clearance, 100.0)
+    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=0)
+    # the same paths given as samples (chunk balls from the samples' boxes): bit for bit the same
+    np.testing.assert_array_equal(seed_cost_xy(xy[0], xy[1], w, clearance, 100.0).cost, got)
+    assert np.any(ref > _brute_cost(xy, World(w.bounds, ()), clearance, 100.0))  # some paths collide
+
+
+@pytest.mark.parametrize("full", [True, False])
+def test_screened_circles_keep_pairs_at_the_surface(full, monkeypatch):
+    # samples a hair inside and outside grown circles, screened by all pairs or by chunks
+    from hybridplan.search.cost import SeedCost
+
+    monkeypatch.setattr(SeedCost, "FULL_CIRCLES", 8 if full else 0)
+    w = World((-10.0, -10.0, 10.0, 10.0), (Circle((0.3, -0.2), 2.0), Circle((-5.0, 5.0), 1.0)))
+    clearance = 0.5
+    ang = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+    for dr in (-1e-9, 1e-9):
+        R = 2.5 + dr
+        p = np.stack([0.3 + R * np.cos(ang), -0.2 + R * np.sin(ang)], axis=1)
+        ref = np.maximum(0, 1 - np.hypot(p[:, 0] - 0.3, p[:, 1] + 0.2) / 2.5).sum() / 200
+        got = float(seed_cost(p, w, clearance).violation)
+        assert got == pytest.approx(ref, rel=1e-5, abs=1e-18)  # 1 - d / R cancels: ~1e-7 relative
+        assert (got > 0) == (dr < 0)
+
+
+def test_polygon_kernel_at_vertices_and_edges():
+    # samples on a polygon's vertices, edges and their grown offsets: the batched kernel is the
+    # polygon's own signed distance
+    w = _mixed_world()
+    pts = []
+    for p in w.polygons:
+        v = p._v
+        nxt = np.roll(v, -1, axis=0)
+        for t in (0.0, 0.5, 1e-9):
+            pts.append(v + t * (nxt - v))
+    pts = np.concatenate(pts)
+    pts = np.concatenate([pts, pts + 0.25, pts - 0.25 + 1e-12])
+    pts = pts[: len(pts) // 10 * 10].reshape(-1, 10, 2)
+    for clearance in (0.0, 0.25):
+        got = seed_cost(pts, w, clearance).cost
+        ref = _brute_cost(np.moveaxis(pts, -1, 0), w, clearance, DEFAULT_BETA)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=0)

@@ -19,7 +19,7 @@ from typing import Mapping
 import numpy as np
 
 from ..certified_result import certified_result
-from ..search.cost import DEFAULT_BETA, seed_cost, seed_cost_xy
+from ..search.cost import DEFAULT_BETA, SwarmCost, seed_cost
 from ..curves import CURVE_KINDS, CurveFamily, curve_family
 from ..errors import OptionsError
 from ..search.pso import PSOOptions, pso
@@ -152,20 +152,11 @@ def search(
     """Run the seed method's PSO on a scenario (plain data in, plain data out)."""
     t0 = time.perf_counter()
     family = curve_family(options.curve, options.n_free + 2, options.degree)
-    sample = family.sample_matrix(options.n_samples)
     world, beta = scenario.world, options.beta
     clearance = scenario.clearance + (1e-3 * world.size if options.margin is None else options.margin)
-    # samples = S @ [start, free..., goal]: the fixed ends are a constant offset, and x and y of the
-    # whole swarm come out of one matrix product each
-    free_t = np.ascontiguousarray(sample[:, 1:-1].T)
-    base = np.outer(sample[:, 0], scenario.start) + np.outer(sample[:, -1], scenario.goal)
-
-    def objective(x: np.ndarray) -> np.ndarray:
-        xs = x[:, 0::2] @ free_t
-        xs += base[:, 0]
-        ys = x[:, 1::2] @ free_t
-        ys += base[:, 1]
-        return seed_cost_xy(xs, ys, world, clearance, beta).cost
+    # the whole swarm's samples come out of one matrix product per coordinate (see SwarmCost)
+    objective = SwarmCost(world, family.sample_matrix(options.n_samples), scenario.start, scenario.goal,
+                          clearance, beta)
 
     x0, y0, x1, y1 = world.bounds
     lower = np.tile([x0, y0], options.n_free)

@@ -15,6 +15,13 @@ method="linear")``, within 0.914 cells of the exact distance, and about a hundre
 the exact one). Samples outside the bounds add ``mean(max(0, -bounds_margin) / (0.01 * diagonal))``, which is
 zero for every B-spline of control points inside the bounds (convex hull) and so leaves the seed's
 figures unchanged.
+
+Speed (the swarm evaluates this 101 times on 50 x 100 samples): most sample-obstacle pairs are far
+apart, so the samples of each path are cut into *chunks* of consecutive samples, each chunk is
+enclosed in a ball, and only the samples of chunks whose ball meets an obstacle (grown by the
+clearance) are measured exactly. The exact part computes every term as the plain formula does and
+adds the terms in the same order (obstacle by obstacle, samples in order), so the screening changes
+no bit of the result. The kernels live in :class:`SeedCost`, prepared once per world and clearance.
 """
 
 from __future__ import annotations
@@ -25,10 +32,13 @@ import numpy as np
 
 from ..world import World
 
-__all__ = ["CostTerms", "seed_cost", "seed_cost_xy", "DEFAULT_BETA"]
+__all__ = ["CostTerms", "SeedCost", "SwarmCost", "seed_cost", "seed_cost_xy", "DEFAULT_BETA"]
 
 #: the seed paper's penalty weight
 DEFAULT_BETA = 100.0
+
+#: above this many circles the chunk-circle pairs are found with a KD-tree, not a full matrix
+KD_CIRCLES = 64
 
 
 @dataclass(frozen=True)
@@ -69,103 +79,320 @@ def seed_cost(samples: np.ndarray, world: World, clearance: float = 0.0, beta: f
 
 def seed_cost_xy(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float = 0.0,
                  beta: float = DEFAULT_BETA) -> CostTerms:
-    """:func:`seed_cost` with the coordinates apart: ``xs`` and ``ys`` of shape ``(batch, n_samples)``.
+    """:func:`seed_cost` with the coordinates apart: ``xs`` and ``ys`` of shape ``(batch, n_samples)``."""
+    xy = np.stack([np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)])
+    return SeedCost(world, xy.shape[2], clearance, beta).terms(xy)
 
-    The swarm's hot path: sample coordinates come straight out of two matrix products.
+
+def chunk_size(n_samples: int) -> int:
+    """Samples per chunk: the divisor of ``n_samples`` nearest to its square root (10 for 100)."""
+    root = np.sqrt(n_samples)
+    return min((c for c in range(1, n_samples + 1) if n_samples % c == 0),
+               key=lambda c: (abs(np.log(c / root)), c))
+
+
+class SeedCost:
+    """The seed cost of one world and clearance, for paths of ``n_samples`` samples.
+
+    Parameters
+    ----------
+    world : World
+    n_samples : int
+    clearance : float
+    beta : float
+
+    Notes
+    -----
+    Up to :attr:`FULL_CIRCLES` circles every sample-circle pair is screened at once (one matrix
+    product); with more circles, or with polygons, the samples are screened by chunk balls:
+    :meth:`terms` takes each chunk's bounding box's circumscribed ball, :class:`SwarmCost` a ball
+    from the curve's control points.
     """
-    n_batch, n_samples = xs.shape
-    # sqrt(dx^2 + dy^2) in place: np.hypot is several times slower on these sizes
-    dx = np.diff(xs, axis=1)
-    dy = np.diff(ys, axis=1)
-    dx *= dx
-    dy *= dy
-    dx += dy
-    length = np.sqrt(dx, out=dx).sum(axis=1)
-    if world.obstacles:
-        total = _circle_penetration(xs, ys, world, clearance)
-        if world.polygons:
-            total = total + _polygon_penetration(xs, ys, world, clearance)
-        if world.grids:
-            pts = np.stack([xs, ys], axis=-1)
-            for grid in world.grids:
-                sd = grid.smooth_distance(pts, world.bounds, method="linear")
-                pen = np.maximum(0.0, (clearance - sd) / (grid.depth + clearance))
-                total = total + pen.sum(axis=-1)
-        violation = total / (n_samples * len(world.obstacles))
-    else:
-        violation = np.zeros(n_batch)
-    x0, y0, x1, y1 = world.bounds
-    if xs.min() < x0 or xs.max() > x1 or ys.min() < y0 or ys.max() > y1:
-        out = np.maximum(0.0, -world.bounds_margin(np.stack([xs, ys], axis=-1)))
-        violation = violation + (out / (0.01 * world.size)).mean(axis=-1)
-    return CostTerms(length * (1.0 + beta * violation), length, violation)
+
+    #: up to this many circles all sample-circle pairs are screened by one matrix product
+    FULL_CIRCLES = 8
+
+    def __init__(self, world: World, n_samples: int, clearance: float = 0.0, beta: float = DEFAULT_BETA):
+        self.world, self.m, self.clearance, self.beta = world, int(n_samples), float(clearance), float(beta)
+        self.chunk = chunk_size(self.m)
+        self.n_obstacles = len(world.obstacles)
+        x0, y0, x1, y1 = world.bounds
+        self.bounds = (x0, y0, x1, y1)
+        self.size = world.size
+        # squared-distance slack of the screens (as the plain kernel's): rounding never drops a pair
+        self.slack = 1e-9 * self.size**2
+        # circles about the world's centre, as the plain kernel measures them
+        self.centre = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)]).reshape(2, 1, 1)
+        c = world.circles
+        self.n_circles = len(c)
+        self.cc = np.ascontiguousarray((c[:, :2] - self.centre.reshape(2)).T)      # (2, n_circles)
+        self.grown = c[:, 2] + self.clearance
+        # |p - c|^2 < R^2  <=>  |p|^2 - 2 c.p < R^2 - |c|^2 (with a slack for rounding)
+        self.screen_matrix = -2.0 * self.cc.T                                  # (n_circles, 2)
+        self.screen_limit = (self.grown * self.grown + self.slack - (self.cc[0] ** 2 + self.cc[1] ** 2))[:, None]
+        self.full_circles = self.n_circles <= self.FULL_CIRCLES
+        self.grids = world.grids
+        self._prepare_polygons()
+        self.balls_needed = bool(self.n_polygons or (self.n_circles and not self.full_circles))
+
+    def terms(self, xy: np.ndarray) -> CostTerms:
+        """Cost terms of paths ``xy`` of shape ``(2, batch, n_samples)`` (x, then y)."""
+        balls = self._sample_balls(xy) if self.balls_needed else None
+        return self._terms(xy, balls)
+
+    # ---------------------------------------------------------------------------------------------
+
+    def _terms(self, xy: np.ndarray, balls) -> CostTerms:
+        n_batch, m = xy.shape[1:]
+        # sqrt(dx^2 + dy^2) in place: np.hypot is several times slower on these sizes
+        d = xy[:, :, 1:] - xy[:, :, :-1]
+        d *= d
+        d2 = d[0] + d[1]
+        length = np.sqrt(d2, out=d2).sum(axis=1)
+        if self.n_obstacles:
+            p = xy - self.centre
+            total = self._circles(p, balls)
+            if self.n_polygons:
+                total = total + self._polygons(xy, balls)
+            if self.grids:
+                pts = np.stack([xy[0], xy[1]], axis=-1)
+                for grid in self.grids:
+                    sd = grid.smooth_distance(pts, self.bounds, method="linear")
+                    pen = np.maximum(0.0, (self.clearance - sd) / (grid.depth + self.clearance))
+                    total = total + pen.sum(axis=-1)
+            violation = total / (m * self.n_obstacles)
+        else:
+            violation = np.zeros(n_batch)
+        x0, y0, x1, y1 = self.bounds
+        (lx, ly), (hx, hy) = xy.min(axis=(1, 2)).tolist(), xy.max(axis=(1, 2)).tolist()
+        if lx < x0 or hx > x1 or ly < y0 or hy > y1:
+            out = np.maximum(0.0, -self.world.bounds_margin(np.stack([xy[0], xy[1]], axis=-1)))
+            violation = violation + (out / (0.01 * self.size)).mean(axis=-1)
+        return CostTerms(length * (1.0 + self.beta * violation), length, violation)
+
+    def _sample_balls(self, xy: np.ndarray):
+        """``(centre (2, n_chunks), radius (n_chunks,))`` of a ball around each chunk: its box's."""
+        chunks = xy.reshape(2, -1, self.chunk)
+        lo, hi = chunks.min(axis=2), chunks.max(axis=2)
+        mid = lo + hi
+        mid *= 0.5
+        hi -= lo
+        hi *= hi
+        rho = np.sqrt(hi[0] + hi[1])
+        rho *= 0.5 * (1.0 + 1e-12)
+        rho += 1e-12 * self.size
+        return mid, rho
+
+    def _circles(self, p: np.ndarray, balls) -> np.ndarray:
+        """Sum over samples and circles of ``max(0, 1 - d / (r + clearance))``, shape ``(batch,)``.
+
+        ``p`` are the samples about the world's centre. Terms are added circle by circle, samples in
+        order, as the plain formula would.
+        """
+        n_batch, m = p.shape[1:]
+        if not self.n_circles:
+            return np.zeros(n_batch)
+        if self.full_circles:
+            flat = p.reshape(2, -1)
+            g = self.screen_matrix @ flat                      # (n_circles, n_points)
+            q = p * p
+            g += (q[0] + q[1]).reshape(-1)
+            # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
+            rows, cols = np.divmod(np.flatnonzero(g < self.screen_limit), g.shape[1])
+            e = flat[:, cols] - self.cc[:, rows]
+            e *= e
+            d = np.sqrt(e[0] + e[1])
+            parts = cols // m
+        else:
+            mid, rho = balls
+            c = self.chunk
+            if self.n_circles > KD_CIRCLES:
+                rows, chunks = self._circle_pairs_kd(mid, rho)
+            else:
+                # (circle, chunk) pairs whose ball meets the grown circle: |m - c| < R + rho
+                g = (mid - self.centre[:, 0])[:, None, :] - self.cc[:, :, None]
+                g *= g
+                g2 = g[0] + g[1]
+                reach = rho + self.grown[:, None]
+                reach *= reach
+                reach += self.slack
+                rows, chunks = np.divmod(np.flatnonzero(g2 < reach), len(rho))
+            # the chunks' samples as rows (one gather of contiguous rows)
+            e = np.take(p.reshape(2, -1, c), chunks, axis=1)
+            e -= self.cc[:, rows, None]
+            e *= e
+            d = np.sqrt(e[0] + e[1])
+            rows = rows[:, None]
+            parts = np.repeat(chunks // (m // c), c)
+        d /= self.grown[rows]
+        pen = np.subtract(1.0, d, out=d)
+        np.maximum(pen, 0.0, out=pen)
+        # terms enter each path's sum one by one: circle by circle, samples in order
+        return np.bincount(parts, weights=pen.reshape(-1), minlength=n_batch)
+
+    def _circle_pairs_kd(self, mid: np.ndarray, rho: np.ndarray):
+        """(circle, chunk) pairs with ``|m - c| < R + rho``, circle-major, for many circles."""
+        from scipy.spatial import cKDTree
+
+        tree = self.world.circle_tree
+        reach = float(rho.max() + self.grown.max()) * (1.0 + 1e-9) + 1e-9 * self.size
+        pairs = tree.sparse_distance_matrix(cKDTree(mid.T), reach, output_type="ndarray")
+        i, j, v = pairs["i"], pairs["j"], pairs["v"]
+        keep = v < (rho[j] + self.grown[i]) * (1.0 + 1e-9) + 1e-9 * self.size
+        # the tree's order is arbitrary: circle-major, chunks in order, as the small-world kernel
+        key = np.sort(i[keep].astype(np.int64) * len(rho) + j[keep])
+        return np.divmod(key, len(rho))
+
+    # ---------------------------------------------------------------------------------------------
+    # polygons
+
+    def _prepare_polygons(self):
+        """Edge tables of all polygons, padded to the largest edge count (see :meth:`_polygons`)."""
+        polys = self.world.polygons
+        self.n_polygons = len(polys)
+        if not polys:
+            return
+        cl = self.clearance
+        n_e = max(len(p.vertices) for p in polys)
+        # fields: ax, ay, abx, aby, safe |ab|^2, by for the crossing test, safe dy of the crossing test
+        table = np.empty((len(polys), 7, n_e))
+        for k, p in enumerate(polys):
+            a, b = p._edges
+            e = len(a)
+            ab = b - a
+            den = ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1]
+            dy = np.where(b[:, 1] != a[:, 1], b[:, 1] - a[:, 1], 1.0)
+            # padding repeats edge 0 for the distance (the minimum is unchanged) and is horizontal
+            # for the crossing test (it never straddles a sample's row)
+            rows = np.concatenate([np.arange(e), np.zeros(n_e - e, dtype=int)])
+            table[k, 0], table[k, 1] = a[rows, 0], a[rows, 1]
+            table[k, 2], table[k, 3] = ab[rows, 0], ab[rows, 1]
+            table[k, 4] = np.where(den > 0, den, 1.0)[rows]
+            table[k, 5] = np.concatenate([b[:, 1], np.full(n_e - e, a[0, 1])])
+            table[k, 6] = np.concatenate([dy, np.ones(n_e - e)])
+        self.poly_table = np.ascontiguousarray(table.transpose(1, 2, 0))    # (7, n_edges, n_polygons)
+        boxes = self.world.polygon_boxes
+        self.poly_lo = np.array([lo for lo, _ in boxes]).T - cl      # (2, n_polygons)
+        self.poly_hi = np.array([hi for _, hi in boxes]).T + cl
+        self.poly_depth = np.array([p.depth for p in polys]) + cl
+
+    def _polygons(self, xy: np.ndarray, balls) -> np.ndarray:
+        """Sum over samples and polygons of ``max(0, (clearance - sd) / (depth + clearance))``.
+
+        Only samples inside a polygon's bounding box grown by the clearance can be closer than the
+        clearance, so only those are measured, all polygons at once; each polygon's terms are
+        summed in sample order and the polygons' sums added in turn, as the plain formula would.
+        """
+        n_batch, m = xy.shape[1:]
+        mid, rho = balls
+        lo, hi = self.poly_lo[:, :, None], self.poly_hi[:, :, None]
+        # (polygon, chunk) pairs whose ball meets the grown box
+        g = np.maximum(lo - mid[:, None, :], mid[:, None, :] - hi)
+        np.maximum(g, 0.0, out=g)
+        g *= g
+        g2 = g[0] + g[1]
+        rows, chunks = np.divmod(np.flatnonzero(g2 < rho * rho + self.slack), len(rho))
+        c = self.chunk
+        pts = np.take(xy.reshape(2, -1, c), chunks, axis=1)          # (2, pairs, chunk)
+        # the plain kernel's own screen: the samples inside the grown box
+        inbox = (pts >= self.poly_lo[:, rows, None]) & (pts <= self.poly_hi[:, rows, None])
+        idx = np.flatnonzero(inbox[0] & inbox[1])
+        pair = idx // c
+        parts = (chunks // (m // c))[pair]
+        rows = rows[pair]
+        px, py = pts[0].reshape(-1)[idx], pts[1].reshape(-1)[idx]
+        # edges first, samples last: the reductions over the edges run along contiguous rows
+        # the pairs run polygon by polygon: each polygon's edges repeated, not gathered pair by pair
+        t = np.repeat(self.poly_table, np.bincount(rows, minlength=self.n_polygons), axis=2)
+        ax, ay, abx, aby = t[0], t[1], t[2], t[3]
+        # point-segment distance exactly as world.point_segment_distance computes it
+        apx = px - ax
+        apy = py - ay
+        s = apx * abx
+        s += apy * aby
+        s /= t[4]
+        np.maximum(s, 0.0, out=s)
+        np.minimum(s, 1.0, out=s)
+        ex = px - (ax + s * abx)
+        ey = py - (ay + s * aby)
+        ex *= ex
+        ey *= ey
+        ex += ey
+        d = np.sqrt(ex.min(axis=0))
+        # even-odd crossing test exactly as Polygon.contains computes it
+        cross = (ay > py) != (t[5] > py)
+        cross &= px < ax + apy * abx / t[6]
+        inside = np.logical_xor.reduce(cross, axis=0)
+        sd = np.where(inside, -d, d)
+        pen = np.maximum(0.0, (self.clearance - sd) / self.poly_depth[rows])
+        sums = np.bincount(rows * n_batch + parts, weights=pen, minlength=self.n_polygons * n_batch)
+        # a sum over axis 0 adds the rows in turn: polygon by polygon
+        return sums.reshape(self.n_polygons, n_batch).sum(axis=0)
 
 
-def _polygon_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
-    """Sum over samples and polygons of ``max(0, (clearance - sd) / (depth + clearance))``, ``(batch,)``.
+class SwarmCost(SeedCost):
+    """The seed cost of a swarm of curves ``samples = S @ [start, free..., goal]``.
 
-    Only samples inside a polygon's bounding box grown by the clearance can be closer than the
-    clearance, so only those are measured (most samples are far from most polygons).
+    Parameters
+    ----------
+    world : World
+    sample_matrix : ndarray (n_samples, n_points)
+        ``S``; its rows sum to 1 (a partition of unity, as every curve family's do).
+    start, goal : array-like (2,)
+    clearance, beta : float
+
+    Notes
+    -----
+    A chunk's samples lie within ``|E_i| R`` of the chord between its first and last sample, where
+    ``E_i`` is sample row ``i`` minus its linear interpolation between the chunk's end rows (its
+    entries sum to 0) and ``R`` bounds the distance of every control point from a fixed centre:
+    ``|E_i P| = |E_i (P - c)| <= sum |E_ik| R``. The chord's midpoint and half-length plus that
+    bound give each chunk's ball from two samples and no reduction over the samples.
     """
-    n_batch, n_samples = xs.shape
-    px, py = xs.reshape(-1), ys.reshape(-1)
-    total = np.zeros(n_batch)
-    for poly, (lo, hi) in zip(world.polygons, world.polygon_boxes):
-        near = np.flatnonzero((px >= lo[0] - clearance) & (px <= hi[0] + clearance)
-                              & (py >= lo[1] - clearance) & (py <= hi[1] + clearance))
-        if not len(near):
-            continue
-        sd = poly.signed_distance(np.stack([px[near], py[near]], axis=-1))
-        pen = np.maximum(0.0, (clearance - sd) / (poly.depth + clearance))
-        total += np.bincount(near // n_samples, weights=pen, minlength=n_batch)
-    return total
 
+    def __init__(self, world: World, sample_matrix: np.ndarray, start, goal, clearance: float = 0.0,
+                 beta: float = DEFAULT_BETA):
+        s = np.asarray(sample_matrix, dtype=float)
+        super().__init__(world, s.shape[0], clearance, beta)
+        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        self.n_free = s.shape[1] - 2
+        # samples = S @ [start, free..., goal]: the fixed ends are a constant offset, and the whole
+        # swarm's samples come out of one (stacked) matrix product
+        self.free_t = np.ascontiguousarray(s[:, 1:-1].T)
+        self.base = (np.outer(s[:, 0], start) + np.outer(s[:, -1], goal)).T[:, None, :].copy()
+        c = self.chunk
+        rows = s.reshape(-1, c, s.shape[1])                 # (n_chunks, chunk, n_points)
+        frac = np.linspace(0.0, 1.0, c)[None, :, None] if c > 1 else np.zeros((1, 1, 1))
+        e = rows - (rows[:, :1] + frac * (rows[:, -1:] - rows[:, :1]))
+        self.spread = np.abs(e).sum(axis=2).max(axis=1) * (1.0 + 1e-9)    # (n_chunks,)
+        self.balls_from_samples = not np.allclose(s.sum(axis=1), 1.0, rtol=0.0, atol=1e-12)
+        # R: control points about the centre of the world's box; start and goal are fixed
+        self.box_centre = self.centre.reshape(2)
+        self.ends_reach = np.abs(np.stack([start, goal]) - self.box_centre).max(axis=0)
 
-#: above this many circles the overlapping sample-circle pairs are found with KD-trees
-KD_CIRCLES = 64
+    def samples(self, x: np.ndarray) -> np.ndarray:
+        """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``."""
+        xy = x.reshape(len(x), self.n_free, 2).transpose(2, 0, 1) @ self.free_t
+        xy += self.base
+        return xy
 
-
-def _circle_penetration_kd(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
-    """:func:`_circle_penetration` for many circles: every sample-circle pair closer than the largest
-    grown radius comes out of one KD-tree range query (all pairs, so the sum is the same)."""
-    from scipy.spatial import cKDTree
-
-    n_batch, n_samples = xs.shape
-    c = world.circles
-    tree = world.circle_tree
-    pts = np.stack([xs.reshape(-1), ys.reshape(-1)], axis=1)
-    grown = c[:, 2] + clearance
-    pairs = tree.sparse_distance_matrix(cKDTree(pts), float(grown.max()), output_type="ndarray")
-    pen = np.maximum(0.0, 1.0 - pairs["v"] / grown[pairs["i"]])
-    return np.bincount(pairs["j"] // n_samples, weights=pen, minlength=n_batch)
-
-
-def _circle_penetration(xs: np.ndarray, ys: np.ndarray, world: World, clearance: float) -> np.ndarray:
-    """Sum over samples and circles of ``max(0, 1 - d / (r + clearance))``, shape ``(batch,)``.
-
-    Only pairs that overlap need a square root. Overlap is screened for all pairs with one matrix
-    product (``|p|^2 - 2 p.c < R^2 - |c|^2``, coordinates about the world's centre, with a slack for
-    rounding), which keeps to one large temporary; overlapping pairs are then measured exactly.
-    """
-    n_batch, n_samples = xs.shape
-    c = world.circles
-    if not len(c):
-        return np.zeros(n_batch)
-    if len(c) > KD_CIRCLES:
-        return _circle_penetration_kd(xs, ys, world, clearance)
-    x0, y0, x1, y1 = world.bounds
-    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    px = xs.reshape(-1) - cx
-    py = ys.reshape(-1) - cy
-    ccx, ccy = c[:, 0] - cx, c[:, 1] - cy
-    grown = c[:, 2] + clearance
-    # |p - c|^2 < R^2  <=>  |p|^2 - 2 c.p < R^2 - |c|^2 : one product, one in-place add, one compare
-    g = np.stack([-2.0 * ccx, -2.0 * ccy], axis=1) @ np.stack([px, py])  # (n_circles, n_points)
-    g += px * px + py * py
-    limit = grown * grown + 1e-9 * world.size**2 - (ccx * ccx + ccy * ccy)
-    # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
-    rows, cols = np.divmod(np.flatnonzero(g < limit[:, None]), g.shape[1])
-    ex, ey = px[cols] - ccx[rows], py[cols] - ccy[rows]
-    d = np.sqrt(ex * ex + ey * ey)
-    pen = np.maximum(0.0, 1.0 - d / grown[rows])
-    return np.bincount(cols // n_samples, weights=pen, minlength=n_batch)
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Cost of particles ``x`` ``(n_particles, 2 * n_free)``, shape ``(n_particles,)``."""
+        xy = self.samples(x)
+        if not self.balls_needed:
+            return self._terms(xy, None).cost
+        if self.balls_from_samples:
+            return self._terms(xy, self._sample_balls(xy)).cost
+        c = self.chunk
+        a, b = xy[:, :, 0::c], xy[:, :, c - 1::c]
+        mid = a + b
+        mid *= 0.5
+        d = b - a
+        d *= d
+        rho = np.sqrt(d[0] + d[1])
+        rho *= 0.5 * (1.0 + 1e-9)
+        # largest per-axis distance of a control point from the box's centre
+        reach = np.abs(x.reshape(-1, 2) - self.box_centre).max(axis=0)
+        r = float(np.hypot(*np.maximum(reach, self.ends_reach)))
+        rho += self.spread * r + 1e-9 * self.size
+        return self._terms(xy, (mid.reshape(2, -1), rho.reshape(-1))).cost

@@ -162,9 +162,19 @@ def pso(
     groups = _regroup(rng, n, options.dms_swarm_size) if dms else None
 
     w = options.inertia
+    c1, c2 = options.c1, options.c2
     stall = 0
     reason = "max_iter"
     it = 0
+    # work arrays reused by every iteration; each update computes what the textbook formula
+    # v = w v + c1 r1 (pbest - x) + c2 r2 (social - x) does, in the same order, so results are
+    # bit-identical to it
+    r = np.empty((2, n, dim))
+    pull = np.empty((n, dim))
+    gap = np.empty((n, dim))
+    outside = np.empty((n, dim), dtype=bool)
+    above = np.empty((n, dim), dtype=bool)
+    neg_vmax = -vmax
     for it in range(1, options.max_iter + 1):
         if dms and it <= global_from:
             if (it - 1) % options.dms_regroup_period == 0 and it > 1:
@@ -172,20 +182,33 @@ def pso(
             social = _group_best(pbest_x, pbest_f, groups)
         else:
             social = gbest_x
-        r1 = rng.random((n, dim))
-        r2 = rng.random((n, dim))
-        v = w * v + options.c1 * r1 * (pbest_x - x) + options.c2 * r2 * (social - x)
-        np.clip(v, -vmax, vmax, out=v)
-        x = x + v
-        outside = (x < lower) | (x > upper)
-        v[outside] = -v[outside]
-        np.clip(x, lower, upper, out=x)
+        # one draw of both random matrices: the same numbers as two draws of (n, dim)
+        rng.random(out=r)
+        v *= w
+        np.multiply(c1, r[0], out=pull)
+        np.subtract(pbest_x, x, out=gap)
+        pull *= gap
+        v += pull
+        np.multiply(c2, r[1], out=pull)
+        np.subtract(social, x, out=gap)
+        pull *= gap
+        v += pull
+        # np.clip's dispatch costs more than the clipping on these sizes: max then min is the same
+        np.maximum(v, neg_vmax, out=v)
+        np.minimum(v, vmax, out=v)
+        x += v
+        np.less(x, lower, out=outside)
+        np.greater(x, upper, out=above)
+        outside |= above
+        np.negative(v, out=v, where=outside)
+        np.maximum(x, lower, out=x)
+        np.minimum(x, upper, out=x)
 
         f = np.asarray(fun(x), dtype=float)
         nfev += n
         better = f < pbest_f
-        pbest_x[better] = x[better]
-        pbest_f[better] = f[better]
+        np.copyto(pbest_x, x, where=better[:, None])
+        np.copyto(pbest_f, f, where=better)
         g = int(np.argmin(pbest_f))
         if pbest_f[g] < gbest_f:
             stall = 0 if pbest_f[g] < gbest_f - 1e-12 * max(1.0, abs(gbest_f)) else stall + 1
