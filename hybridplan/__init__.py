@@ -38,7 +38,7 @@ _LAZY = {
     "builtin_names": "datasets.builtin", "load_builtin": "datasets.builtin", "random_scenario": "datasets.builtin",
     "family_names": "datasets.families", "family_scenario": "datasets.families",
     # methods and the options type of each
-    "method_names": "methods.registry", "options_type": "methods.registry",
+    "method_names": "methods.registry", "options_type": "methods.registry", "show_options": "methods.registry",
     "HybridOptions": "methods.hybrid_options", "RefineMethodOptions": "methods.hybrid_options",
     "GraphRefineOptions": "methods.hybrid_options",
     "SeedPlannerOptions": "methods.swarm", "BezierPSOOptions": "methods.swarm", "SplinePSOOptions": "methods.swarm",
@@ -83,7 +83,7 @@ if TYPE_CHECKING:  # static analysers and IDEs see the eager imports
     from .methods.graph import GraphOptions
     from .methods.hybrid_options import GraphRefineOptions, HybridOptions, RefineMethodOptions
     from .methods.ompl.options import OMPLOptions
-    from .methods.registry import method_names, options_type
+    from .methods.registry import method_names, options_type, show_options
     from .methods.swarm import BezierPSOOptions, DMSPSOOptions, SeedPlannerOptions, SplinePSOOptions
     from .planner import DEFAULT_METHOD, optimal_length, plan
     from .result import PlanResult, Status

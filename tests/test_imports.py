@@ -125,6 +125,7 @@ def test_method_table_matches_the_registrations():
         m = get_method(name)
         module, _, func = target.partition(":")
         assert m.run.__module__ == module and m.run.__name__ == func, (name, m.run)
+        assert getattr(importlib.import_module(module), func) is m.run, name  # the table's name resolves
         assert m.options_type is options_type(name), name
         assert f"{m.options_type.__module__}:{m.options_type.__name__}" == options, name
 

@@ -175,7 +175,6 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         # rise while the curve still shortens
         return bezier_length(span_sets(Q, bez)) if reweight else energy(Q, options.smoothing)
 
-    e_old = objective(P)
     # the best iterate is a QP's answer, never the route itself: the route may touch obstacles
     # exactly (an oracle route at clearance 0), every QP answer keeps the margin from its planes
     best_P, best_e, stall = None, np.inf, 0
@@ -224,7 +223,6 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
         if stall >= (PATIENCE if reweight else 1):
             status = "converged"
             break
-        e_old = e_new
     if best_P is not None:
         P = best_P
     ctrl = P * scale + centre

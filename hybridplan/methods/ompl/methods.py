@@ -110,6 +110,7 @@ def _register(name: str) -> None:
     run.__name__ = f"run_{name}"
     run.__doc__ = f"{_DESCRIPTIONS[name]} (see :class:`OMPLOptions`)."
     register_method(name, OMPLOptions, randomised=True, description=_DESCRIPTIONS[name])(run)
+    globals()[run.__name__] = run  # the entry point the registry's table names (module:run_<name>)
 
 
 for _name in (*PLANNERS, *CURVED_PLANNERS):

@@ -107,33 +107,42 @@ def _point_tangents(P, C, R, disks):
     return np.concatenate(qs), np.concatenate(ds), np.concatenate(ts)
 
 
-def _bitangents(C, R, I, J):
-    """Outer and inner bitangents of disk pairs ``(I, J)``: (P, Q, dI, dJ, thI, thJ)."""
+def _bitangent_angles(C, R, I, J):
+    """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
+    where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
+    tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``."""
     dv = C[J] - C[I]
     d = np.linalg.norm(dv, axis=1)
     phi = np.arctan2(dv[:, 1], dv[:, 0])
     RI, RJ = R[I], R[J]
     both_pt = (RI == 0) & (RJ == 0)
     any_pt = (RI == 0) | (RJ == 0)
-    out = []
     outer_ok = d > np.abs(RI - RJ)
     bo = np.arccos(np.clip((RI - RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
     inner_ok = d > RI + RJ
     bi = np.arccos(np.clip((RI + RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
-    for sgn in (1.0, -1.0):
+    out = []
+    for typ, sgn in ((0, 1.0), (1, -1.0)):
         # outer: the same normal at both ends; a pair of points needs only one segment
         m = outer_ok & ~(both_pt & (sgn < 0))
         th = phi[m] + sgn * bo[m]
-        out.append((I[m], J[m], th, th))
-    for sgn in (1.0, -1.0):
+        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th))
+    for typ, sgn in ((2, 1.0), (3, -1.0)):
         # inner: opposite normals; with a point-disk they coincide with the outer ones
         m = inner_ok & ~any_pt
         th = phi[m] + sgn * bi[m]
-        out.append((I[m], J[m], th, th + math.pi))
+        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th + math.pi))
     dI = np.concatenate([o[0] for o in out])
     dJ = np.concatenate([o[1] for o in out])
-    tI = np.mod(np.concatenate([o[2] for o in out]), _TWO_PI)
-    tJ = np.mod(np.concatenate([o[3] for o in out]), _TWO_PI)
+    typ = np.concatenate([o[2] for o in out])
+    tI = np.mod(np.concatenate([o[3] for o in out]), _TWO_PI)
+    tJ = np.mod(np.concatenate([o[4] for o in out]), _TWO_PI)
+    return dI, dJ, typ, tI, tJ
+
+
+def _bitangents(C, R, I, J):
+    """Outer and inner bitangents of disk pairs ``(I, J)``: (P, Q, dI, dJ, thI, thJ)."""
+    dI, dJ, _, tI, tJ = _bitangent_angles(C, R, I, J)
     P = C[dI] + R[dI][:, None] * _unit(tI)
     Q = C[dJ] + R[dJ][:, None] * _unit(tJ)
     return P, Q, dI, dJ, tI, tJ

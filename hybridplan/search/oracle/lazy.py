@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .geometry import _KEY, _TWO_PI, _point_tangents, _unit
+from .geometry import _KEY, _TWO_PI, _bitangent_angles, _point_tangents, _unit
 from .reach import candidate_disks, reach_table, rows_reachable
 from .result import OracleResult, finish
 
@@ -40,37 +40,11 @@ _START = -1
 def _bitangents_of(C, R, i, J):
     """Bitangents of disk ``i`` with each disk of ``J`` (``i`` not in ``J``).
 
-    Computed for the pairs ``(min, max)`` with exactly the arithmetic of
-    :func:`.geometry._bitangents`, so the tangent points equal the full graph's. Returns
+    Computed for the pairs ``(min, max)`` with :func:`.geometry._bitangent_angles`,
+    like :func:`.geometry._bitangents`, so the tangent points equal the full graph's. Returns
     ``(lo, hi, typ, t_lo, t_hi)`` (type 0/1 outer, 2/3 inner).
     """
-    I = np.minimum(i, J)
-    Jh = np.maximum(i, J)
-    dv = C[Jh] - C[I]
-    d = np.linalg.norm(dv, axis=1)
-    phi = np.arctan2(dv[:, 1], dv[:, 0])
-    RI, RJ = R[I], R[Jh]
-    both_pt = (RI == 0) & (RJ == 0)
-    any_pt = (RI == 0) | (RJ == 0)
-    outer_ok = d > np.abs(RI - RJ)
-    bo = np.arccos(np.clip((RI - RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
-    inner_ok = d > RI + RJ
-    bi = np.arccos(np.clip((RI + RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
-    out = []
-    for typ, sgn in ((0, 1.0), (1, -1.0)):
-        m = outer_ok & ~(both_pt & (sgn < 0))
-        th = phi[m] + sgn * bo[m]
-        out.append((I[m], Jh[m], np.full(int(m.sum()), typ), th, th))
-    for typ, sgn in ((2, 1.0), (3, -1.0)):
-        m = inner_ok & ~any_pt
-        th = phi[m] + sgn * bi[m]
-        out.append((I[m], Jh[m], np.full(int(m.sum()), typ), th, th + math.pi))
-    lo = np.concatenate([o[0] for o in out])
-    hi = np.concatenate([o[1] for o in out])
-    typ = np.concatenate([o[2] for o in out])
-    tlo = np.mod(np.concatenate([o[3] for o in out]), _TWO_PI)
-    thi = np.mod(np.concatenate([o[4] for o in out]), _TWO_PI)
-    return lo, hi, typ, tlo, thi
+    return _bitangent_angles(C, R, np.minimum(i, J), np.maximum(i, J))
 
 
 class _Table:
