@@ -4,6 +4,7 @@ The heavy optional stacks (OMPL, matplotlib, Dask, casadi) load only in the code
 the method registry imports only the module of the method asked for.
 """
 
+import importlib
 import json
 import os
 import pkgutil
