@@ -42,6 +42,7 @@ def pso_suite(tmp_path_factory):
     return out, rows
 
 
+@pytest.mark.slow  # a local spawn pool: its workers import the package, seconds
 def test_rows_equal_direct_plan_calls(pso_suite):
     out, rows = pso_suite
     assert [(r["scenario"], r["method"], r["seed"]) for r in rows] == [("yarpiz", "pso", 0), ("yarpiz", "pso", 1)]
@@ -65,6 +66,7 @@ def test_rows_equal_direct_plan_calls(pso_suite):
         assert all(row[f"time_{k}"] > 0 for k in ("total", "pso", "certify"))
 
 
+@pytest.mark.slow  # a local spawn pool: its workers import the package, seconds
 def test_output_files_hold_the_rows(pso_suite):
     out, rows = pso_suite
     data = json.loads((out / "results.json").read_text())
@@ -80,6 +82,7 @@ def test_output_files_hold_the_rows(pso_suite):
         assert (out / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow  # a Dask cluster, a thread pool and the local pool
 def test_dask_and_thread_executors_give_the_local_rows(pso_suite, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     _, local = pso_suite
@@ -93,6 +96,7 @@ def test_dask_and_thread_executors_give_the_local_rows(pso_suite, tmp_path):
     assert _det(via_dask) == _det(local) == _det(via_threads)
 
 
+@pytest.mark.slow  # a local spawn pool: its workers import the package, seconds
 def test_failures_become_error_rows_and_the_suite_goes_on(tmp_path):
     folder = tmp_path / "worlds"
     folder.mkdir()
@@ -217,6 +221,7 @@ def test_sources_and_seeds():
     assert len(specs) == 8 and len({s.key for s in specs}) == 8 and specs[0].time_limit == 3.0
 
 
+@pytest.mark.slow  # a local spawn pool: its workers import the package, seconds
 def test_cli(tmp_path, capsys):
     out = tmp_path / "cli"
     args = ["--scenarios", "yarpiz", "--methods", "pso", "--seeds", "1", "--out", str(out),

@@ -385,7 +385,8 @@ def _random_world(seed: int):
     return World((0.0, 0.0, 10.0, 10.0), tuple(obstacles))
 
 
-@pytest.mark.parametrize("seed,clearance", [(0, 0.15), (1, 0.0)])
+# dense truth for 50 curves takes a second or two per world: the quick loop keeps one
+@pytest.mark.parametrize("seed,clearance", [(0, 0.15), pytest.param(1, 0.0, marks=pytest.mark.slow)])
 def test_agrees_with_dense_truth_on_random_curves(seed, clearance):
     world = _random_world(seed)
     rng = np.random.default_rng(1000 + seed)
@@ -430,6 +431,7 @@ def test_agrees_with_dense_truth_on_random_curves(seed, clearance):
     assert counts["proved"] >= 5 and counts["refuted"] >= 5, counts
 
 
+@pytest.mark.slow  # up to 200 dense checks; the random-curve test also checks the bound's tightness
 def test_min_clearance_is_a_tight_lower_bound():
     """On curves passing near obstacles of every kind, the reported bound is below and near the truth."""
     world = _random_world(3)

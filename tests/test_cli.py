@@ -243,6 +243,7 @@ def test_scenarios_list_omits_free_headings(capsys):
 # start-up: the command loads only what the command uses
 
 
+@pytest.mark.slow  # a child interpreter that plans
 def test_plan_without_plot_loads_no_plotting_or_heavy_stack(tmp_path):
     import os
     import subprocess

@@ -185,11 +185,17 @@ def _norm(y_w, centre, scale):
 SEP_CASES = [(0, 0.2), (1, 0.0), (2, 0.35)]
 
 
+def _sep_params(quick, prune=None):
+    """``SEP_CASES`` (with ``prune`` first if given), those not in ``quick`` marked ``slow``: each
+    world's dense checks take up to a second, so the quick loop keeps one or two per test."""
+    cases = SEP_CASES if prune is None else [(p, s, c) for p in prune for s, c in SEP_CASES]
+    return [case if case in quick else pytest.param(*case, marks=pytest.mark.slow) for case in cases]
+
+
 # ==================================================================================================
 # 2. separating planes
 # ==================================================================================================
-@pytest.mark.parametrize("seed,clearance", SEP_CASES)
-@pytest.mark.parametrize("prune", [False, True])
+@pytest.mark.parametrize("prune,seed,clearance", _sep_params([(False, 1, 0.0), (True, 0, 0.2)], [False, True]))
 def test_every_plane_supports_and_excludes_a_grown_obstacle(seed, clearance, prune):
     """Each plane ``n . x >= b`` leaves some grown obstacle element (a circle, a convex polygon, a grid
     cell, a triangle of a non-convex polygon) wholly on the side ``n . y <= b`` and touches it there."""
@@ -206,8 +212,7 @@ def test_every_plane_supports_and_excludes_a_grown_obstacle(seed, clearance, pru
     assert not len(bad), [(int(si[k]), nn[k], bb[k], (sup[:, k] - bb[k]).max()) for k in bad[:5]]
 
 
-@pytest.mark.parametrize("seed,clearance", SEP_CASES)
-@pytest.mark.parametrize("prune", [False, True])
+@pytest.mark.parametrize("prune,seed,clearance", _sep_params([(False, 1, 0.0), (True, 2, 0.35)], [False, True]))
 def test_planes_cover_every_grown_obstacle_within_reach(seed, clearance, prune):
     """Safety: every point of a grown obstacle within ``reach`` of a set lies beyond (or on) some plane
     of that set, so the intersection of a set's planes meets no grown obstacle within reach."""
@@ -229,7 +234,7 @@ def test_planes_cover_every_grown_obstacle_within_reach(seed, clearance, prune):
     assert n_checked > 1000
 
 
-@pytest.mark.parametrize("seed,clearance", SEP_CASES)
+@pytest.mark.parametrize("seed,clearance", _sep_params([(2, 0.35)]))
 def test_clearly_free_sets_lie_in_all_their_planes(seed, clearance):
     world, sets_w, sets, centre, scale, si, nn, bb = separation_case(seed, clearance, 0.8, True)
     step = 1.5e-2
@@ -246,7 +251,7 @@ def test_clearly_free_sets_lie_in_all_their_planes(seed, clearance):
     assert n_free >= 20
 
 
-@pytest.mark.parametrize("seed,clearance", SEP_CASES)
+@pytest.mark.parametrize("seed,clearance", _sep_params([(1, 0.0)]))
 def test_pruning_keeps_every_near_obstacle_excluded(seed, clearance):
     """Every convex obstacle element within ``reach`` of a set lies wholly beyond one plane of the set,
     before pruning and after it (pruning only drops a plane whose obstacle a kept plane excludes);
@@ -434,8 +439,18 @@ SCENES = ([("builtin", n, 1.0) for n in ("seed-env1", "seed-env2", "seed-env3", 
           + [("slit", 1, 1e-3), ("slit", 1, 1e3), ("circles-contact", 1, 1e-3), ("circles-contact", 1, 1e3)])
 
 
+#: the scenes whose refinement (or oracle) takes the longest: ``slow`` in the tests over all of them
+HEAVY_SCENES = {("slit", 2, 1.0), ("maze", 1, 1.0), ("maze", 2, 1.0), ("nonconvex", 5, 1.0), ("nonconvex", 7, 1.0),
+                ("mixed-random", 1, 1.0)}
+
+
 def _ids(scenes):
     return [f"{k}-{s}" + ("" if x == 1.0 else f"-x{x:g}") for k, s, x in scenes]
+
+
+def _scene_params(scenes):
+    return [pytest.param(*sc, id=i, marks=[pytest.mark.slow] if sc in HEAVY_SCENES else [])
+            for sc, i in zip(scenes, _ids(scenes))]
 
 
 @lru_cache(maxsize=None)
@@ -469,7 +484,7 @@ def dense_check(sc, curve, n=20000, what=""):
     return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
 
 
-@pytest.mark.parametrize("kind,seed,scale", SCENES, ids=_ids(SCENES))
+@pytest.mark.parametrize("kind,seed,scale", _scene_params(SCENES))
 def test_corridor_refine_is_feasible_short_and_exact_at_the_ends(kind, seed, scale):
     sc, orc, route = scene(kind, seed, scale)
     out = refined(kind, seed, scale)
@@ -494,7 +509,7 @@ def test_corridor_refine_is_deterministic(kind, seed, scale):
     assert a.iterations == b.iterations and a.status == b.status
 
 
-@pytest.mark.parametrize("kind,seed,scale", SCENES, ids=_ids(SCENES))
+@pytest.mark.parametrize("kind,seed,scale", _scene_params(SCENES))
 def test_zero_iterations_is_the_route_itself(kind, seed, scale):
     sc, orc, route = scene(kind, seed, scale)
     out = corridor_refine(sc, route, CorridorOptions(max_iterations=0))
@@ -506,9 +521,12 @@ def test_zero_iterations_is_the_route_itself(kind, seed, scale):
     dense_check(sc, out.curve, what=sc.name)
 
 
-@pytest.mark.parametrize("kind,seed,scale", [("builtin", "seed-env2", 1.0), ("slit", 1, 1.0), ("maze", 0, 1.0),
-                                             ("circles-contact", 1, 1e3)],
-                         ids=["seed-env2", "slit-1", "maze-0", "circles-contact-1-x1000"])
+# every iterate is refined again from the route and checked densely: seconds on the larger worlds
+@pytest.mark.parametrize("kind,seed,scale", [
+    pytest.param("builtin", "seed-env2", 1.0, id="seed-env2"),
+    pytest.param("slit", 1, 1.0, id="slit-1", marks=pytest.mark.slow),
+    pytest.param("maze", 0, 1.0, id="maze-0", marks=pytest.mark.slow),
+    pytest.param("circles-contact", 1, 1e3, id="circles-contact-1-x1000", marks=pytest.mark.slow)])
 def test_every_iterate_is_feasible(kind, seed, scale):
     """Iterate k is the result of ``max_iterations=k`` (deterministic): each one is checked densely,
     for both objectives (``tol=0``: iterate while the objective still drops)."""
@@ -582,7 +600,9 @@ def _hand_made():
     }
 
 
-@pytest.mark.parametrize("name", ["along-bound", "exact-gap", "zero-gap", "start-contact", "far"])
+# the passages exactly as wide as the clearance allows take many QPs: seconds
+@pytest.mark.parametrize("name", ["along-bound", pytest.param("exact-gap", marks=pytest.mark.slow),
+                                  pytest.param("zero-gap", marks=pytest.mark.slow), "start-contact", "far"])
 def test_corridor_refine_on_contact_cases(name):
     sc = _hand_made()[name]
     orc = cached_shortest_path(sc)

@@ -38,9 +38,10 @@ def _numbers(value):
 # ------------------------------------------------------------------------------------------------
 # generators
 # ------------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("scale", SCALES)
-@pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("family", list(FAMILIES))
+# the quick loop checks every family at every seed at scale 1 and at every scale for seed 0
+@pytest.mark.parametrize("family,seed,scale", [
+    (f, s, x) if s == 0 or x == 1.0 else pytest.param(f, s, x, marks=pytest.mark.slow)
+    for f in FAMILIES for s in SEEDS for x in SCALES])
 def test_every_world_is_a_valid_scenario(family, seed, scale):
     sc = family_scenario(family, seed, scale)
     assert isinstance(sc, Scenario)
@@ -56,7 +57,9 @@ def test_every_world_is_a_valid_scenario(family, seed, scale):
     assert sc.max_curvature is None
 
 
-@pytest.mark.parametrize("family", list(FAMILIES))
+# the two largest generators run with the slow tests
+@pytest.mark.parametrize("family", [f if f not in ("dense-1000", "mixed-random") else pytest.param(f, marks=pytest.mark.slow)
+                                    for f in FAMILIES])
 def test_same_seed_same_dict_and_scale_multiplies_every_length(family):
     for seed in (0, 3):
         base = family_scenario(family, seed).to_dict()
@@ -284,8 +287,9 @@ def test_dense_worlds(family, n):
         assert r.min() >= 0.5 and r.max() <= 2.0
 
 
-@pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("family", LIGHT)
+# seeds 3 and 4 (the largest mazes among them) only in the full suite
+@pytest.mark.parametrize("family,seed", [
+    (f, s) if s < 3 else pytest.param(f, s, marks=pytest.mark.slow) for f in LIGHT for s in SEEDS])
 def test_the_oracle_finds_a_path(family, seed):
     for scale in SCALES:
         sc = family_scenario(family, seed, scale)
@@ -305,7 +309,10 @@ def test_the_oracle_finds_a_path_dense(seed):
         assert cached_shortest_path(family_scenario(family, seed)).status == "solved"
 
 
-@pytest.mark.parametrize("family", [f for f in LIGHT if f != "bounds-endpoints"])
+# ten oracles and ten sealed oracles per family: the maze and the mixed worlds take a second
+@pytest.mark.parametrize("family", [
+    f if f not in ("maze", "mixed-random") else pytest.param(f, marks=pytest.mark.slow)
+    for f in LIGHT if f != "bounds-endpoints"])
 def test_touching_opens_no_zero_width_shortcut(family):
     """At clearance 0 touching obstacles leave zero-width gaps the closed free space lets a path use;
     the families only let obstacles touch where such a gap is no shortcut: a clearance of 1e-8 of the
@@ -363,8 +370,9 @@ def _plan_and_check(sc):
     return result
 
 
-FAST_PLANS = [(f, s) for f in ("bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit", "nonconvex")
-              for s in (0, 1)]
+# (rect-passages 1 and maze 1 take a second or more: they run with the slow tests)
+FAST_PLANS = [(f, s) if (f, s) not in (("rect-passages", 1), ("maze", 1)) else pytest.param(f, s, marks=pytest.mark.slow)
+              for f in ("bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit", "nonconvex") for s in (0, 1)]
 SLOW_PLANS = [(f, s) for f in ("bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit", "nonconvex")
               for s in (2, 3, 4)]
 SLOW_PLANS += [(f, s) for f in ("mixed-random", "dense-clearance") for s in (0, 1, 2)] + [("dense-1000", 0)]

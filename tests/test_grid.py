@@ -277,7 +277,7 @@ def test_segment_distance_hand_case():
     np.testing.assert_allclose(g.segment_distance(b, a)[[0, 1, 2, 5]], d[[0, 1, 2, 5]])
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])  # dense references: a second each
 def test_segment_distance_exact_and_consistent_with_dense_sampling(seed):
     rng = np.random.default_rng(seed)
     occ = random_grid(rng, 9, 12, 0.25)

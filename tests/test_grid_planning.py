@@ -86,7 +86,9 @@ def brute_clearance(path, grid: OccupancyGrid, reach: float) -> float:
 
 
 @pytest.mark.skipif(not example_map_names(), reason="example maps not generated")
-@pytest.mark.parametrize("name", ["office", "warehouse", "field"])
+# office and warehouse take seconds each (IPOPT on a large map); field keeps the quick loop's check
+@pytest.mark.parametrize("name", [pytest.param("office", marks=pytest.mark.slow),
+                                  pytest.param("warehouse", marks=pytest.mark.slow), "field"])
 def test_hybrid_certifies_example_maps_and_brute_force_agrees(name):
     scen = load_example(name)
     res = hp.plan(scen, "hybrid", seed=0, time_limit=30)
@@ -202,6 +204,7 @@ def test_mixed_world_grid_and_circles():
 # NLP cache
 
 
+@pytest.mark.slow  # two IPOPT plans on the office map
 @pytest.mark.skipif(not example_map_names(), reason="example maps not generated")
 def test_second_plan_on_the_same_map_reuses_the_solver():
     scen = load_example("office")

@@ -57,6 +57,7 @@ def test_same_seed_same_result():
     assert a.metrics["qp_iterations"] == b.metrics["qp_iterations"]
 
 
+@pytest.mark.slow  # every refinement round fails before INFEASIBLE is proved: seconds
 def test_walled_off_goal_infeasible():
     wall = tuple(Circle((10.0, float(y)), 0.8) for y in range(0, 21))
     scen = Scenario("walled", World((0.0, 0.0, 20.0, 20.0), wall), (3.0, 10.0), (17.0, 10.0))

@@ -46,6 +46,7 @@ def test_walk_finds_the_package():
         assert name in mods
 
 
+@pytest.mark.slow  # a child interpreter importing everything
 def test_every_module_imports_in_one_interpreter():
     """Quick check: one fresh interpreter imports every module in turn."""
     mods = _all_modules()
@@ -86,6 +87,7 @@ def test_public_names_resolve_without_heavy_stacks():
         assert heavy not in loaded, heavy
 
 
+@pytest.mark.slow  # a child interpreter that plans
 def test_default_plan_loads_only_what_it_uses():
     """A default (hybrid) plan imports no OMPL baselines, plotting, bench runner or heavy stack."""
     loaded = _loaded_after("import hybridplan as hp\nassert hp.plan('seed-env1', seed=0).feasible")

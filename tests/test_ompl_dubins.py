@@ -140,8 +140,10 @@ def _scenario(max_curvature=0.5):
                     clearance=0.2, max_curvature=max_curvature)
 
 
-@pytest.mark.parametrize("method", ["rrtconnect-dubins", "rrtstar-dubins", "informed_rrtstar-dubins",
-                                    "bitstar-dubins", "rrtstar-reedsshepp", "rrtconnect-reedsshepp"])
+# the anytime planners use their whole time budget: the quick loop keeps RRT-Connect for both spaces
+@pytest.mark.parametrize("method", ["rrtconnect-dubins", "rrtconnect-reedsshepp"] + [
+    pytest.param(m, marks=pytest.mark.slow)
+    for m in ("rrtstar-dubins", "informed_rrtstar-dubins", "bitstar-dubins", "rrtstar-reedsshepp")])
 def test_curved_methods_in_process(method):
     pytest.importorskip("ompl")
     import hybridplan as hp

@@ -24,7 +24,8 @@ def _angle_diff(a, b):
     return abs((a - b + math.pi) % (2 * math.pi) - math.pi)
 
 
-@pytest.mark.parametrize("hs,hg", [(0.0, math.pi / 2), (math.pi, 0.0), (-2.0, None), (None, 2.5)])
+@pytest.mark.parametrize("hs,hg", [(0.0, math.pi / 2), pytest.param(math.pi, 0.0, marks=pytest.mark.slow), (-2.0, None),
+                                   pytest.param(None, 2.5, marks=pytest.mark.slow)])
 def test_end_tangents_equal_the_headings(hs, hg):
     sc = hp.load_builtin("seed-env1").replace(start_heading=hs, goal_heading=hg)
     res = hp.plan(sc, seed=0)
@@ -114,6 +115,7 @@ def test_dubins_agrees_with_ompl():
         assert dubins_length(s, g, 0.7) == pytest.approx(space.distance(a, b), rel=1e-9, abs=1e-9)
 
 
+@pytest.mark.slow  # a curvature-bounded plan around a disk: seconds
 def test_lower_bound_is_the_larger_of_oracle_and_dubins():
     sc = Scenario("lb", World((0.0, 0.0, 20.0, 20.0), (Circle((10.0, 10.0), 1.0),)), (2.0, 10.0), (18.0, 10.0),
                   max_curvature=0.5, start_heading=math.pi, goal_heading=math.pi)

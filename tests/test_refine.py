@@ -81,6 +81,7 @@ def test_clearance_is_respected():
     assert scen.world.clearance(out.curve.sample(5000)).min() >= 0.3
 
 
+@pytest.mark.slow  # IPOPT with the curvature constraints: seconds
 def test_curvature_bound_certified_and_dense():
     base = load_builtin("seed-env1")
     kmax = 0.8  # the obstacles have radius 0.8: hugging one would need curvature 1.25
@@ -119,6 +120,7 @@ def _walled():
     return Scenario("walled", World((0.0, 0.0, 20.0, 20.0), wall), (3.0, 10.0), (17.0, 10.0))
 
 
+@pytest.mark.slow  # IPOPT fails every round before giving up: seconds
 def test_walled_off_goal_is_not_certified():
     scen = _walled()
     out = R.refine(scen, np.array([scen.start, scen.goal]))

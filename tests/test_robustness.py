@@ -251,6 +251,7 @@ def _scenario_or_none(d):
 PROPERTY_METHODS = [("pso", FAST_PSO), ("pso-bezier", FAST_PSO), ("graph", None)]
 
 
+@pytest.mark.slow  # 25 plans of random worlds
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds(), st.integers(0, 1000))
 def test_nothing_claimed_that_isnt_true(d, seed):
@@ -262,6 +263,7 @@ def test_nothing_claimed_that_isnt_true(d, seed):
         _check_result(scenario, result)
 
 
+@pytest.mark.slow  # 6 hybrid plans of random worlds
 @settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(worlds(), st.integers(0, 1000))
 def test_nothing_claimed_that_isnt_true_hybrid(d, seed):
