@@ -370,7 +370,7 @@ def random_world(seed):
     return Scenario(f"random-{seed}", World(bounds, tuple(obs)), tuple(start), tuple(goal), clearance=c)
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", [*range(4), *(pytest.param(s, marks=pytest.mark.slow) for s in range(4, 12))])
 def test_random_worlds_against_polygonised_visibility(seed):
     sc = random_world(seed)
     res = shortest_path(sc)
@@ -516,7 +516,7 @@ def mixed_world(seed):
     return Scenario(f"mixed-{seed}", World(bounds, tuple(obs)), tuple(start), tuple(goal), clearance=c)
 
 
-@pytest.mark.parametrize("seed", range(40))
+@pytest.mark.parametrize("seed", [*range(10), *(pytest.param(s, marks=pytest.mark.slow) for s in range(10, 40))])
 def test_lazy_equals_full_on_mixed_worlds(seed):
     _same_answer(mixed_world(seed))
 
@@ -537,7 +537,8 @@ def test_lazy_equals_full_worlds_are_nontrivial():
     assert (False, "solved", True) in kinds and (True, "solved", True) in kinds
 
 
-@pytest.mark.parametrize("n,seed,clearance", [(100, 1, 0.0), (300, 2, 0.0), (300, 3, 0.4), (600, 4, 0.0)])
+@pytest.mark.parametrize("n,seed,clearance", [(100, 1, 0.0), pytest.param(300, 2, 0.0, marks=pytest.mark.slow),
+                                              (300, 3, 0.4), pytest.param(600, 4, 0.0, marks=pytest.mark.slow)])
 def test_lazy_equals_full_on_random_circle_worlds(n, seed, clearance):
     from hybridplan import random_scenario
 
@@ -545,7 +546,7 @@ def test_lazy_equals_full_on_random_circle_worlds(n, seed, clearance):
 
 
 @pytest.mark.parametrize("name", ["bounds-endpoints", "circles-contact", "rect-passages", "maze", "slit",
-                                  "dense-clearance", "nonconvex", "mixed-random"])
+                                  pytest.param("dense-clearance", marks=pytest.mark.slow), "nonconvex", "mixed-random"])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_lazy_equals_full_on_families(name, seed):
     from hybridplan.datasets import family_scenario
@@ -553,6 +554,7 @@ def test_lazy_equals_full_on_families(name, seed):
     _same_answer(family_scenario(name, seed, 1.0))
 
 
+@pytest.mark.slow
 def test_lazy_equals_full_on_dense_1000():
     from hybridplan.datasets import family_scenario
 

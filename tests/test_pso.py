@@ -270,7 +270,8 @@ def _check_result(result, scen, method, seed):
     return d
 
 
-@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("name", [n if n == "yarpiz" else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in builtin_names()])
 def test_pso_feasible_on_builtins_for_most_seeds(name):
     scen = load_builtin(name)
     feasible = 0
