@@ -344,28 +344,61 @@ class OccupancyGrid:
                 np.minimum.at(piece, owner, dist)
         seg = np.minimum.reduceat(piece, first)
         bad = np.flatnonzero(seg <= 0.0)
-        for k in bad:
-            seg[k] = self._crossing_depth(a[k], b[k])
+        if len(bad):
+            seg[bad] = self._crossing_depth(a[bad], b[bad])
         return seg.reshape(shape)
 
-    def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> float:
-        """0 when the segment only touches the occupied cells, else minus its deepest piece's depth."""
+    def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """For segments ``[a, b]`` ``(k, 2)`` that meet the occupied cells: 0 where they only touch
+        them, else minus the depth of their deepest piece, ``(k,)``.
+
+        Each segment is cut at every grid line it crosses; three points (at 1/4, 1/2, 3/4) of
+        each piece are tested. A piece lies in one closed cell, so it enters the interior of the
+        union iff one of its points does, and the deepest such point is a lower bound of the depth.
+        Only the points in occupied cells are measured (the others have distance >= 0), all
+        segments at once.
+        """
         d = b - a
         ox, oy = self.origin
         r = self.resolution
-        ts = [np.array([0.0, 1.0])]
+        k = len(a)
+        # grid-line parameters per segment, as (segment, t) pairs
+        seg_ids, ts = [np.arange(k), np.arange(k)], [np.zeros(k), np.ones(k)]
         for axis, o in ((0, ox), (1, oy)):
-            if d[axis] != 0.0:
-                k0, k1 = sorted(((a[axis] - o) / r, (b[axis] - o) / r))
-                lines = o + r * np.arange(np.ceil(k0), np.floor(k1) + 1)
-                ts.append((lines - a[axis]) / d[axis])
-        t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
-        if len(t) < 2:
-            t = np.array([0.0, 1.0])
-        mid = (t[:-1, None] + (t[1:] - t[:-1])[:, None] * np.array([0.25, 0.5, 0.75])).ravel()
-        sd = self.signed_distance(a + mid[:, None] * d)
-        deepest = float(sd.min())
-        return deepest if deepest < 0 else 0.0
+            da = d[:, axis]
+            moving = np.flatnonzero(da != 0.0)
+            if not len(moving):
+                continue
+            u0 = (a[moving, axis] - o) / r
+            u1 = (b[moving, axis] - o) / r
+            lo = np.ceil(np.minimum(u0, u1))
+            hi = np.floor(np.maximum(u0, u1))
+            cnt = np.maximum(hi - lo + 1, 0).astype(np.int64)
+            total = int(cnt.sum())
+            if not total:
+                continue
+            owner = np.repeat(moving, cnt)
+            start = np.concatenate([[0], np.cumsum(cnt)[:-1]])
+            line = np.repeat(lo, cnt) + (np.arange(total) - np.repeat(start, cnt))
+            seg_ids.append(owner)
+            ts.append((o + r * line - a[owner, axis]) / da[owner])
+        sid = np.concatenate(seg_ids)
+        t = np.clip(np.concatenate(ts), 0.0, 1.0)
+        order = np.lexsort((t, sid))
+        sid, t = sid[order], t[order]
+        # consecutive distinct parameters of one segment bound a piece
+        same = (sid[1:] == sid[:-1]) & (t[1:] > t[:-1])
+        ps, t0, t1 = sid[:-1][same], t[:-1][same], t[1:][same]
+        frac = np.array([0.25, 0.5, 0.75])
+        tm = (t0[:, None] + (t1 - t0)[:, None] * frac).ravel()
+        owner = np.repeat(ps, 3)
+        pts = a[owner] + tm[:, None] * d[owner]
+        inside = self.is_occupied(pts)
+        out = np.zeros(k)
+        if np.any(inside):
+            sd = self.signed_distance(pts[inside])
+            np.minimum.at(out, owner[inside], sd)
+        return np.minimum(out, 0.0)
 
     @cached_property
     def depth(self) -> float:

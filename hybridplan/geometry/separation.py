@@ -228,8 +228,32 @@ def _square_pieces(obs: ConvexObstacles, idx: np.ndarray) -> ConvexObstacles:
 
 
 def _square_planes(sets, obs, s_idx, q_idx, clearance):
-    view = _square_pieces(obs, q_idx)
-    return _piece_planes(sets, view, s_idx, np.arange(len(q_idx)), clearance)
+    """:func:`_piece_planes` for axis-aligned squares, with their support in closed form.
+
+    The closest points of a set and a square it does not meet are a vertex of the set and its
+    clamp into the square, or a corner of the square and its nearest point on a segment of the
+    set; the pairs that touch or overlap go through :func:`_piece_planes` (edge normals tried).
+    """
+    q = sets[s_idx]                                   # (P, m, 2)
+    c = obs.square_centers[q_idx]                     # (P, 2)
+    h = obs.square_half[q_idx]                        # (P,)
+    lo, hi = c - h[:, None], c + h[:, None]
+    d1 = q - np.clip(q, lo[:, None, :], hi[:, None, :])                       # (P, m, 2)
+    v = c[:, None, :] + h[:, None, None] * _SQUARE                            # (P, 4, 2)
+    i, j = _pairs(q.shape[1])
+    d2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :]) - v[:, :, None, :]
+    dirs = np.concatenate([d1, d2.reshape(len(q), -1, 2)], axis=1)
+    rows = np.arange(len(q))
+    k = np.argmin(dirs[..., 0] ** 2 + dirs[..., 1] ** 2, axis=1)
+    n, ok = _unit(dirs[rows, k])
+    sup = n[:, 0] * c[:, 0] + n[:, 1] * c[:, 1] + h * (np.abs(n[:, 0]) + np.abs(n[:, 1]))
+    low = np.minimum.reduce([q[:, t, 0] * n[:, 0] + q[:, t, 1] * n[:, 1] for t in range(q.shape[1])])
+    b = sup + clearance
+    hard = np.flatnonzero(~ok | (low - sup <= 1e-12))
+    if len(hard):
+        view = _square_pieces(obs, q_idx[hard])
+        n[hard], b[hard] = _piece_planes(sets, view, s_idx[hard], np.arange(len(hard)), clearance)
+    return n, b
 
 
 def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -242,7 +266,7 @@ def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) ->
     return np.einsum("...i,...i->...", n, c) + h * (np.abs(n[..., 0]) + np.abs(n[..., 1]))
 
 
-def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4):
+def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4, block: int = 2_000_000):
     """Drop planes whose obstacle another plane of the same set already excludes.
 
     Sets are visited plane by plane in order of increasing slack (the tightest first); a plane is
@@ -250,31 +274,56 @@ def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: in
     dropped plane's obstacle is then still separated from the set by the plane that excludes it, so
     nothing is lost; along a wall of grid cells one plane stands for the whole wall. Sets with at
     most ``few`` planes are left as they are.
+
+    All sets are swept at once: their planes are laid out in a padded ``(sets, K)`` table, the
+    exclusions as a ``(sets, K, K)`` table (in blocks of at most ``block`` entries), and each
+    round keeps every set's first live plane and kills what it excludes.
     """
     order = np.lexsort((gap, set_index))
     set_index, normals, offsets, kinds, idx, gap = (x[order] for x in (set_index, normals, offsets, kinds, idx, gap))
     bounds = np.flatnonzero(np.diff(set_index)) + 1
     starts = np.concatenate([[0], bounds])
     ends = np.concatenate([bounds, [len(set_index)]])
+    sizes = ends - starts
     keep = np.zeros(len(set_index), dtype=bool)
-    for a, b in zip(starts, ends):
-        if b - a <= few:
-            keep[a:b] = True
-            continue
-        # excluded[i, j]: obstacle j lies beyond plane i
-        sup = np.empty((b - a, b - a))
+    for a, b in zip(starts[sizes <= few], ends[sizes <= few]):
+        keep[a:b] = True
+    big = np.flatnonzero(sizes > few)
+    big = big[np.argsort(sizes[big], kind="stable")]
+    g0 = 0
+    while g0 < len(big):
+        K = int(sizes[big[g0]])
+        g1 = g0 + 1
+        while g1 < len(big) and (g1 + 1 - g0) * int(sizes[big[g1]]) ** 2 <= block:
+            g1 += 1
+        grp = big[g0:g1]
+        K = int(sizes[grp].max())
+        pos = starts[grp][:, None] + np.arange(K)[None, :]                   # (G, K)
+        valid = np.arange(K)[None, :] < sizes[grp][:, None]
+        pos = np.where(valid, pos, starts[grp][:, None])
+        nn = normals[pos]                                                    # (G, K, 2)
+        kk, ii = kinds[pos], idx[pos]
+        # sup[g, r, s]: support of obstacle s of set g in the direction of plane r
+        sup = np.full((len(grp), K, K), np.inf)
         for kind in (0, 1, 2):
-            cols = np.flatnonzero(kinds[a:b] == kind)
-            if len(cols):
-                nn = np.broadcast_to(normals[a:b, None, :], (b - a, len(cols), 2))
-                sup[:, cols] = _support(kind, obs, np.broadcast_to(idx[a:b][cols], (b - a, len(cols))), nn)
-        excluded = sup + clearance <= offsets[a:b, None] + 1e-15
-        alive = np.ones(b - a, dtype=bool)
-        for i in range(b - a):
-            if alive[i]:
-                keep[a + i] = True
-                alive &= ~excluded[i]
-                alive[i] = False
+            cols = kk == kind
+            if not np.any(cols & valid):
+                continue
+            gi, si = np.nonzero(cols & valid)
+            sup[gi, :, si] = _support(kind, obs, np.broadcast_to(ii[gi, si][:, None], (len(gi), K)), nn[gi])
+        excluded = sup + clearance <= offsets[pos][:, :, None] + 1e-15
+        alive = valid.copy()
+        rows = np.arange(len(grp))
+        while True:
+            live = alive.any(axis=1)
+            if not live.any():
+                break
+            g = rows[live]
+            first = np.argmax(alive[g], axis=1)
+            keep[pos[g, first]] = True
+            alive[g] &= ~excluded[g, first]
+            alive[g, first] = False
+        g0 = g1
     return set_index[keep], normals[keep], offsets[keep]
 
 
@@ -291,7 +340,9 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
         Normalised clearance ``c``; the planes exclude every obstacle grown by ``c``.
     reach : float
         Obstacles farther than ``reach`` (from every point of a set's bounding circle, grown
-        obstacle included) get no plane for that set.
+        obstacle included) get no plane for that set; nor do grid squares whose plane leaves every
+        point of the set at least ``reach`` of slack (the grown square is then at least ``reach``
+        from every point of the set).
     prune : bool
         Drop the planes made redundant by tighter planes of the same set (see :func:`_prune`).
 
@@ -318,6 +369,12 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
         s_idx = np.repeat(np.arange(len(sets)), counts)
         o_idx = np.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
         n, b = fn(sets, obs, s_idx, o_idx, clearance)
+        if kind == 2:
+            # grid squares come by the thousand along walls: a square plane that leaves every point
+            # of its set at least `reach` of slack is dropped (the grown square is then farther than
+            # `reach` from every point, as for obstacles beyond the ball query)
+            near = np.einsum("qi,qri->qr", n, sets[s_idx]).min(axis=1) - b < reach
+            s_idx, o_idx, n, b = s_idx[near], o_idx[near], n[near], b[near]
         out_s.append(s_idx)
         out_n.append(n)
         out_b.append(b)
