@@ -515,3 +515,30 @@ def test_example_maps_load_and_are_small():
         assert np.all(grid.signed_distance(pts) >= scen.clearance)
         assert np.all(np.abs(grid.smooth_distance(pts, scen.world.bounds) - grid.signed_distance(pts))
                       <= SMOOTH_CUBIC_ERROR * grid.resolution)
+
+
+def test_grid_line_pieces_cover_each_segment_and_lie_in_one_cell():
+    """The pieces of a segment tile ``[0, 1]`` in order, and each lies in one closed cell (both
+    ends in the cell of its midpoint), for random, axis-parallel, on-line and degenerate segments."""
+    from hybridplan.geometry.squares import grid_line_pieces
+
+    rng = np.random.default_rng(5)
+    r, origin = 0.25, (-1.0, 0.5)
+    a = rng.uniform(-3, 3, (60, 2))
+    b = a + rng.normal(0, 2, (60, 2))
+    on_line = np.array([[-1.0 + 3 * r, 0.2], [-1.0 + 3 * r, 2.9]])  # along a grid line x = x0 + 3 r
+    a = np.vstack([a, on_line[:1], [[0.3, 0.3]], [[0.1, 0.1]]])
+    b = np.vstack([b, on_line[1:], [[0.3, 2.3]], [[0.1, 0.1]]])
+    owner, t0, t1 = grid_line_pieces(a, b, origin, r)
+    assert np.all(t1 > t0)
+    for k in range(len(a)):
+        sel = owner == k
+        assert sel.any()
+        s0, s1 = t0[sel], t1[sel]
+        assert s0[0] == 0.0 and s1[-1] == 1.0 and np.all(s0[1:] == s1[:-1])
+        d = b[k] - a[k]
+        mid = a[k] + 0.5 * (s0 + s1)[:, None] * d
+        cell = np.floor((mid - origin) / r)
+        for end in (s0, s1):
+            p = a[k] + end[:, None] * d
+            assert np.all((p - origin) / r >= cell - 1e-9) and np.all((p - origin) / r <= cell + 1 + 1e-9)

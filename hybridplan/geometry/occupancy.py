@@ -43,7 +43,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from . import distance_field as _df
-from .squares import point_square_distance, segment_square_distance
+from .squares import grid_line_pieces, point_square_distance, segment_square_distance
 
 __all__ = ["OccupancyGrid", "rasterize"]
 
@@ -359,36 +359,8 @@ class OccupancyGrid:
         segments at once.
         """
         d = b - a
-        ox, oy = self.origin
-        r = self.resolution
         k = len(a)
-        # grid-line parameters per segment, as (segment, t) pairs
-        seg_ids, ts = [np.arange(k), np.arange(k)], [np.zeros(k), np.ones(k)]
-        for axis, o in ((0, ox), (1, oy)):
-            da = d[:, axis]
-            moving = np.flatnonzero(da != 0.0)
-            if not len(moving):
-                continue
-            u0 = (a[moving, axis] - o) / r
-            u1 = (b[moving, axis] - o) / r
-            lo = np.ceil(np.minimum(u0, u1))
-            hi = np.floor(np.maximum(u0, u1))
-            cnt = np.maximum(hi - lo + 1, 0).astype(np.int64)
-            total = int(cnt.sum())
-            if not total:
-                continue
-            owner = np.repeat(moving, cnt)
-            start = np.concatenate([[0], np.cumsum(cnt)[:-1]])
-            line = np.repeat(lo, cnt) + (np.arange(total) - np.repeat(start, cnt))
-            seg_ids.append(owner)
-            ts.append((o + r * line - a[owner, axis]) / da[owner])
-        sid = np.concatenate(seg_ids)
-        t = np.clip(np.concatenate(ts), 0.0, 1.0)
-        order = np.lexsort((t, sid))
-        sid, t = sid[order], t[order]
-        # consecutive distinct parameters of one segment bound a piece
-        same = (sid[1:] == sid[:-1]) & (t[1:] > t[:-1])
-        ps, t0, t1 = sid[:-1][same], t[:-1][same], t[1:][same]
+        ps, t0, t1 = grid_line_pieces(a, b, self.origin, self.resolution)
         frac = np.array([0.25, 0.5, 0.75])
         tm = (t0[:, None] + (t1 - t0)[:, None] * frac).ravel()
         owner = np.repeat(ps, 3)

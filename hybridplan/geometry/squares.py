@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["point_segment_distance", "point_square_distance", "segment_square_distance"]
+__all__ = ["grid_line_pieces", "point_segment_distance", "point_square_distance", "segment_square_distance"]
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points ``p`` to the segments ``[a, b]`` (all ``(..., 2)``, broadcast), shape ``(...)``."""
@@ -48,3 +48,40 @@ def segment_square_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, h: fl
     corners = c[:, None, :] + np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
     dist = np.minimum(dist, point_segment_distance(corners, pa[:, None, :], pb[:, None, :]).min(axis=1))
     return np.where(hit, 0.0, dist)
+
+
+def grid_line_pieces(a: np.ndarray, b: np.ndarray, origin, resolution: float):
+    """The pieces of segments ``[a, b]`` (``(k, 2)``) between the grid lines they cross.
+
+    The lines are ``x = x0 + i r`` and ``y = y0 + j r``; each piece lies in one closed cell.
+    Returns ``(owner, t0, t1)``: the segment of each piece and its parameter interval
+    (``0 <= t0 < t1 <= 1``), pieces of a segment in order, all segments at once.
+    """
+    d = b - a
+    k = len(a)
+    seg_ids, ts = [np.arange(k), np.arange(k)], [np.zeros(k), np.ones(k)]
+    for axis, o in ((0, float(origin[0])), (1, float(origin[1]))):
+        da = d[:, axis]
+        moving = np.flatnonzero(da != 0.0)
+        if not len(moving):
+            continue
+        u0 = (a[moving, axis] - o) / resolution
+        u1 = (b[moving, axis] - o) / resolution
+        lo = np.ceil(np.minimum(u0, u1))
+        hi = np.floor(np.maximum(u0, u1))
+        cnt = np.maximum(hi - lo + 1, 0).astype(np.int64)
+        total = int(cnt.sum())
+        if not total:
+            continue
+        owner = np.repeat(moving, cnt)
+        start = np.concatenate([[0], np.cumsum(cnt)[:-1]])
+        line = np.repeat(lo, cnt) + (np.arange(total) - np.repeat(start, cnt))
+        seg_ids.append(owner)
+        ts.append((o + resolution * line - a[owner, axis]) / da[owner])
+    sid = np.concatenate(seg_ids)
+    t = np.clip(np.concatenate(ts), 0.0, 1.0)
+    order = np.lexsort((t, sid))
+    sid, t = sid[order], t[order]
+    # consecutive distinct parameters of one segment bound a piece
+    same = (sid[1:] == sid[:-1]) & (t[1:] > t[:-1])
+    return sid[:-1][same], t[:-1][same], t[1:][same]
