@@ -19,6 +19,7 @@ _PAIR_CHUNK = 50_000
 def solve_full(scenario, prob, S, G, max_angle_step) -> OracleResult:
     """Shortest path on the full tangent graph of a prepared problem (see :func:`problem.prepare`)."""
     C, R, m = prob.C, prob.R, prob.m
+    prob.arcs.build_all()  # every disk is looked at: build all blocked runs at once (slot = disk)
     ends_valid = prob.ends_valid
 
     # candidate segments, as (P, Q, endpoint disk or -1 start / -2 goal, angles); checked in chunks

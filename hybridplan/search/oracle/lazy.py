@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .geometry import _KEY, _TWO_PI, _bitangent_angles, _point_tangents, _unit
+from .geometry import _TWO_PI, _bitangent_angles, _point_tangents, _unit
 from .reach import candidate_disks, reach_table, rows_reachable
 from .result import OracleResult, finish
 
@@ -59,21 +59,12 @@ class _Lazy:
         self.prob, self.S, self.G = prob, S, G
         C, R, m = prob.C, prob.R, prob.m
         self.m = m
-        self.ids = np.nonzero(prob.usable)[0]
+        self.ids = np.arange(m)
         # segment keys: bitangents (lo * m + hi) * 4 + type, then the goal's tangents, the start's
         self.kG = 4 * m * m
         self.kS = self.kG + 2 * m + 2
         self.seg_free = {}
         self.tables = {}
-        # the goal's tangents, grouped by disk (segment from G to the tangent point, as in the full graph)
-        if m:
-            Qg, dg, tg = _point_tangents(G, C, R, np.arange(m))
-            ok = prob.ends_valid(dg, tg)
-            Qg, dg, tg = Qg[ok], dg[ok], tg[ok]
-            order = np.argsort(dg, kind="stable")
-            self.g_Q, self.g_d, self.g_t = Qg[order], dg[order], tg[order]
-            self.g_rank = np.arange(len(order)) - np.searchsorted(self.g_d, self.g_d)  # 0 or 1 per disk
-            self.g_start = np.searchsorted(self.g_d, np.arange(m + 1))
         self.n_tested = 0
 
     def node_key(self, seg, side, disk):
@@ -86,7 +77,7 @@ class _Lazy:
     def _finish_table(self, t, disk):
         prob = self.prob
         if disk >= 0 and not prob.is_point[disk]:
-            base = disk * _KEY
+            base = prob.arc_base(disk)
             keys = base + t.theta
             t.left = np.searchsorted(prob.run_start, keys, side="left")
             t.right = np.searchsorted(prob.run_start, keys, side="right")
@@ -101,11 +92,12 @@ class _Lazy:
         if t is not None:
             return t
         prob = self.prob
-        C, R, m = prob.C, prob.R, self.m
+        C, R, m, G = prob.C, prob.R, self.m, self.G
         t = _Table()
         # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
         T = reach_table(prob, C[disk], float(R[disk]), disk)
         J = candidate_disks(prob, T, C[disk], float(R[disk]), self.ids[self.ids != disk])
+        J = J[prob.usable_of(J)]  # disks with no free point at all are skipped
         lo, hi, typ, tlo, thi = _bitangents_of(C, R, disk, J)
         i_lo = lo == disk
         other = np.where(i_lo, hi, lo)
@@ -121,18 +113,19 @@ class _Lazy:
         A = np.where(i_lo[:, None], dep, arr)
         B = np.where(i_lo[:, None], arr, dep)
         tgt = self.node_key(seg, np.where(i_lo, 1, 0), other)
-        # the goal's tangents of this disk
-        a, b = self.g_start[disk], self.g_start[disk + 1]
-        ng = b - a
-        gq = self.g_Q[a:b]
-        t.theta = np.concatenate([th_i, self.g_t[a:b]])
+        # the goal's tangents of this disk (segment from G to the tangent point, as in the full graph)
+        gq, gd, gt = _point_tangents(G, C, R, np.array([disk]))
+        okg = prob.ends_valid(gd, gt)
+        gq, gt = gq[okg], gt[okg]
+        ng = len(gt)
+        t.theta = np.concatenate([th_i, gt])
         t.length = np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - self.G, axis=1)])
         t.tgt = np.concatenate([tgt, np.full(ng, _GOAL)])
         t.tgt_disk = np.concatenate([other, np.full(ng, -1)])
         t.tgt_theta = np.concatenate([th_o, np.zeros(ng)])
         t.dep = np.concatenate([dep, gq])
         t.arr = np.concatenate([arr, np.repeat(self.G[None], ng, axis=0)])
-        t.seg = np.concatenate([seg, self.kG + 2 * disk + self.g_rank[a:b]])
+        t.seg = np.concatenate([seg, self.kG + 2 * disk + np.arange(ng)])
         t.A = np.concatenate([A, np.repeat(self.G[None], ng, axis=0)])
         t.B = np.concatenate([B, gq])
         self._prefilter(t, reachable=rows_reachable(prob, T, C[disk], t.dep, t.arr))
@@ -263,7 +256,7 @@ class _Lazy:
     def arc_sweeps(self, t, disk, theta):
         """Signed sweep of the shorter free arc from ``theta`` to each candidate's tangent point."""
         prob = self.prob
-        key = disk * _KEY + theta
+        key = prob.arc_base(disk) + theta
         rn = int(np.searchsorted(prob.run_start, key, side="right"))
         ln = int(np.searchsorted(prob.run_start, key, side="left"))
         tc = t.theta

@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ...world import point_segment_distance, segments_intersect
-from .geometry import _KEY, _TWO_PI, _Grid, _circle_segment_angles, _cross, _unit
+from .arcs import ArcRuns
+from .geometry import _KEY, _Grid, _cross
 
 # ------------------------------------------------------------------------------------------------
 # the problem, prepared
@@ -83,126 +83,30 @@ class _Problem:
                 bad[idx[sd < self.cp - e]] = True
         return bad
 
-    # -- free arcs --------------------------------------------------------------------------
-    def build_arc_runs(self):
-        """Blocked angular runs of every positive-radius disk, as sorted key arrays.
+    # -- free arcs (see :mod:`.arcs`) --------------------------------------------------------
+    def ensure_arcs(self, disks):
+        """Build the blocked runs of ``disks`` (those not built yet)."""
+        self.arcs.ensure(disks)
 
-        Each disk's circle is split at every angle where it may cross an obstacle boundary (other
-        disks, offset polygon edges, the sides of the bounds, and for a polygon's vertex disk the two
-        edge normals that bound the exposed part); the midpoint of every piece is tested, and runs of
-        blocked pieces are shrunk by the angular tolerance ``eps / R`` (kept whole at angle 0 and 2 pi
-        only where a run continues across the cut: the disk's first and last pieces are both blocked). Keys are ``disk * 16 + angle``.
-        """
-        pos = np.nonzero(~self.is_point)[0]
-        idx_list, ang_list = [], []
-        e = self.eps
-        if len(pos):
-            C, R = self.C[pos], self.R[pos]
-            # disk-disk crossings
-            if len(pos) > 1:
-                tree = cKDTree(C)
-                rmax = float(R.max())
-                nb = tree.query_ball_point(C, R + rmax + e, return_sorted=False)
-                lens = np.fromiter((len(x) for x in nb), dtype=np.int64, count=len(nb))
-                I = np.repeat(np.arange(len(pos)), lens)
-                J = np.fromiter((j for x in nb for j in x), dtype=np.int64, count=int(lens.sum()))
-                keep = I != J
-                I, J = I[keep], J[keep]
-                dv = C[J] - C[I]
-                d = np.linalg.norm(dv, axis=1)
-                m = (d < R[I] + R[J]) & (d > np.abs(R[I] - R[J])) & (d > 0)
-                I, J, dv, d = I[m], J[m], dv[m], d[m]
-                phi = np.arctan2(dv[:, 1], dv[:, 0])
-                ca = np.clip((R[I] ** 2 + d ** 2 - R[J] ** 2) / (2 * R[I] * d), -1.0, 1.0)
-                al = np.arccos(ca)
-                idx_list += [I, I]
-                ang_list += [phi - al, phi + al]
-            # the sides of the bounds
-            x0, y0, x1, y1 = self.bounds
-            for k, val in ((0, x0), (0, x1), (1, y0), (1, y1)):
-                q = (val - C[:, k]) / R
-                m = np.abs(q) <= 1
-                base = np.arccos(np.clip(q[m], -1, 1)) if k == 0 else np.arcsin(np.clip(q[m], -1, 1))
-                ii = np.nonzero(m)[0]
-                if k == 0:
-                    idx_list += [ii, ii]
-                    ang_list += [base, -base]
-                else:
-                    idx_list += [ii, ii]
-                    ang_list += [base, math.pi - base]
-            # polygons: crossings with the (offset) edges; own vertex disks: the edge normals
-            for pi, (v, box, poly) in enumerate(self.polys):
-                near = np.all(C + R[:, None] >= box[:2], axis=1) & np.all(C - R[:, None] <= box[2:], axis=1)
-                ii = np.nonzero(near)[0]
-                if len(ii) == 0:
-                    continue
-                a, b = v, np.roll(v, -1, axis=0)
-                ed = b - a
-                nrm = np.stack([ed[:, 1], -ed[:, 0]], axis=1) / np.linalg.norm(ed, axis=1)[:, None]  # outward (ccw)
-                if self.cp > 0:
-                    sa = np.concatenate([a + self.cp * nrm, a - self.cp * nrm])
-                    sb = np.concatenate([b + self.cp * nrm, b - self.cp * nrm])
-                else:
-                    sa, sb = a, b
-                (w1, w2), (g1, g2) = _circle_segment_angles(
-                    C[ii][:, None, :], R[ii][:, None], sa[None], sb[None]
-                )
-                idx_list += [ii[w1[0]], ii[w2[0]]]
-                ang_list += [g1, g2]
-                own = np.nonzero(self.owner[pos] == pi)[0]
-                if len(own):
-                    # which vertex each own disk sits on, and the normals of its two edges
-                    vid = np.argmin(np.linalg.norm(C[own][:, None, :] - v[None], axis=2), axis=1)
-                    n_out = nrm[vid]
-                    n_in = nrm[(vid - 1) % len(v)]
-                    idx_list += [own, own]
-                    ang_list += [np.arctan2(n_out[:, 1], n_out[:, 0]), np.arctan2(n_in[:, 1], n_in[:, 0])]
-        npos = len(pos)
-        # always cut at 0 and 2 pi so that no piece wraps
-        idx_list += [np.arange(npos), np.arange(npos)]
-        ang_list += [np.zeros(npos), np.full(npos, _TWO_PI)]
-        idx = np.concatenate(idx_list).astype(np.int64)
-        ang = np.concatenate(ang_list)
-        isend = ang == _TWO_PI
-        ang = np.where(isend, _TWO_PI, np.mod(ang, _TWO_PI))
-        order = np.lexsort((ang, idx))
-        idx, ang = idx[order], ang[order]
-        # pieces between consecutive cuts of the same disk
-        same = idx[1:] == idx[:-1]
-        pa, pb, pd = ang[:-1][same], ang[1:][same], idx[:-1][same]
-        mid = 0.5 * (pa + pb)
-        disk = pos[pd]
-        mpts = self.C[disk] + self.R[disk][:, None] * _unit(mid)
-        blocked = self.points_blocked(mpts) & (pb > pa)
-        # zero-length pieces inherit nothing: they neither start nor end runs
-        nonzero = pb > pa
-        pa, pb, pd, blocked, disk = pa[nonzero], pb[nonzero], pd[nonzero], blocked[nonzero], disk[nonzero]
-        prev_b = np.concatenate([[False], blocked[:-1] & (pd[1:] == pd[:-1])])
-        next_b = np.concatenate([blocked[1:] & (pd[1:] == pd[:-1]), [False]])
-        run_s = blocked & ~prev_b
-        run_e = blocked & ~next_b
-        tol_ang = np.minimum(e / np.maximum(self.R[disk], 1e-300), 0.1)
-        # a run is kept whole at angle 0 (2 pi) only where it really continues across the cut, i.e.
-        # the disk's last (first) piece is blocked too. A run that merely *starts* at 0 or *ends*
-        # at 2 pi is shrunk like any other: on an axis-aligned polygon the edge normal at angle 0
-        # bounds the exposed arc of a vertex disk, and the tangent point there (a segment along a
-        # vertical grown edge) must stay valid.
-        first_b = np.zeros(npos, dtype=bool)
-        last_b = np.zeros(npos, dtype=bool)
-        at0 = pa <= 0.0
-        at2pi = pb >= _TWO_PI
-        first_b[pd[at0]] = blocked[at0]
-        last_b[pd[at2pi]] = blocked[at2pi]
-        s = np.where((pa[run_s] <= 0.0) & last_b[pd[run_s]], -1.0, pa[run_s] + tol_ang[run_s])
-        en = np.where((pb[run_e] >= _TWO_PI) & first_b[pd[run_e]], _TWO_PI + 1.0, pb[run_e] - tol_ang[run_e])
-        d_s = disk[run_s]
-        keep = s < en
-        self.run_start = np.sort(d_s[keep] * _KEY + s[keep])
-        self.run_end = np.sort(d_s[keep] * _KEY + en[keep])
+    def usable_of(self, disks):
+        """Whether each disk of ``disks`` has a free tangent point at all (builds their runs)."""
+        disks = np.asarray(disks, dtype=np.int64)
+        self.arcs.ensure(disks)
+        return np.where(self.is_point[disks], self.point_ok[disks], ~self.arcs.covered[disks])
+
+    @property
+    def usable(self):
+        """:meth:`usable_of` for every disk (builds every disk's runs)."""
+        return self.usable_of(np.arange(self.m))
+
+    def arc_base(self, disk):
+        """Key base of the blocked runs of ``disk`` (built): ``slot * 16``."""
+        return self.arcs.slot[disk] * _KEY
 
     def angle_valid(self, disk, theta):
         """Whether points at angle ``theta`` (in [0, 2 pi)) on positive-radius disks are free."""
-        key = disk * _KEY + theta
+        self.arcs.ensure(disk)
+        key = self.arcs.slot[disk] * _KEY + theta
         ns = np.searchsorted(self.run_start, key, side="left")
         ne = np.searchsorted(self.run_end, key, side="right")
         return ns <= ne
@@ -217,7 +121,8 @@ class _Problem:
 
     def arcs_free(self, disk, ta, tb, wrap):
         """Whether the ccw arc from ``ta`` to ``tb`` is free (``wrap``: from ``ta`` through 2 pi to ``tb``)."""
-        base = disk * _KEY
+        self.arcs.ensure(disk)
+        base = self.arcs.slot[disk] * _KEY
         lo = np.searchsorted(self.run_start, base + ta, side="right")
         hi = np.searchsorted(self.run_start, base + tb, side="left")
         inner = hi - lo
@@ -401,9 +306,9 @@ def prepare(scenario, tol):
     """Validate and prepare ``scenario``: ``(problem, start, goal)``, or an :class:`OracleResult`
     when the start or the goal is blocked.
 
-    Besides the grown obstacles the problem then holds each disk's blocked runs
-    (:meth:`_Problem.build_arc_runs`), ``point_ok`` (whether each point-disk is free) and ``usable``
-    (whether each disk has a free tangent point at all).
+    Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
+    free) and ``arcs`` (:class:`.arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
+    with :meth:`_Problem.ends_valid`, :meth:`_Problem.arcs_free` and :meth:`_Problem.usable_of`).
     """
     from ...errors import ScenarioError
     from ...world import Circle, Polygon
@@ -423,21 +328,12 @@ def prepare(scenario, tol):
     if gb:
         return OracleResult("goal_blocked", f"goal {tuple(G)} is within clearance {prob.c:g} of an obstacle "
                             "or outside the bounds")
-    C, m = prob.C, prob.m
-    prob.build_arc_runs()
-    # validity of every disk's tangent points: positive-radius disks by angle, point-disks by position
-    point_ok = np.ones(m, dtype=bool)
+    # validity of the point-disks' tangent points (their positions); the positive-radius disks'
+    # blocked runs are built when first asked for (:mod:`.arcs`)
+    point_ok = np.ones(prob.m, dtype=bool)
     if np.any(prob.is_point):
-        point_ok[prob.is_point] = ~prob.points_blocked(C[prob.is_point])
+        point_ok[prob.is_point] = ~prob.points_blocked(prob.C[prob.is_point])
     prob.point_ok = point_ok
-    # disks with no free point at all are skipped: a positive-radius disk is wholly covered when a
-    # single blocked run goes from its first piece (start key -1) to its last (end key 2 pi + 1)
-    usable = point_ok.copy()
-    pk = np.nonzero(~prob.is_point)[0]
-    if len(pk) and len(prob.run_start):
-        j = np.minimum(np.searchsorted(prob.run_start, pk * _KEY - 1.0 - 1e-9), len(prob.run_start) - 1)
-        covered = (np.abs(prob.run_start[j] - (pk * _KEY - 1.0)) < 1e-9) & (
-            np.abs(prob.run_end[j] - (pk * _KEY + _TWO_PI + 1.0)) < 1e-9)
-        usable[pk] = ~covered
-    prob.usable = usable
+    prob.arcs = ArcRuns(prob)
+    prob.run_start, prob.run_end = prob.arcs.run_start, prob.arcs.run_end
     return prob, S, G

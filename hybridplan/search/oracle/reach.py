@@ -31,7 +31,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .geometry import _KEY, _TWO_PI
+from .geometry import _TWO_PI
 
 #: number of direction bins of a reach table
 BINS = 256
@@ -96,13 +96,16 @@ def reach_table(prob, center, radius, disk=-1):
         # wider rounds only pay when a few bins are left open (in open space, more blockers close none)
         if np.isinf(T).mean() > 0.25 or not np.isinf(T).any() or k >= prob.ncirc:
             break
+    if disk >= 0 and not prob.is_point[disk]:
+        prob.ensure_arcs([disk])
+        base = prob.arc_base(disk)
     if disk >= 0 and not prob.is_point[disk] and len(prob.run_start):
         # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
         # run has no valid row (bins that straddle angle 0 are left alone)
         for side, shift in ((0, -0.5 * math.pi), (1, 0.5 * math.pi)):
             ta = np.mod(np.arange(BINS) * dpsi + shift, _TWO_PI)
             tb = ta + dpsi
-            ka, kb = disk * _KEY + ta, disk * _KEY + tb
+            ka, kb = base + ta, base + tb
             j = np.searchsorted(prob.run_start, ka, side="right") - 1
             jj = np.maximum(j, 0)
             # (strictly: a run is open, its end angles are free)
