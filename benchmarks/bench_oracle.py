@@ -10,14 +10,21 @@ max wall time with the graph size, the status and the path length, and per size 
 of the per-world medians.
 
 Run as ``python benchmarks/bench_oracle.py [--repeats N] [--sizes 100 300 ...] [--seeds 0 1 2 3 4]
-[--families dense-1000 maze ...] [--methods lazy full]``. The machine may be shared: compare medians,
-and repeat.
+[--families dense-1000 maze ...] [--methods lazy full] [--baseline DIR]``. The machine may be shared:
+compare medians, and repeat. ``--baseline DIR`` compares with another checkout's oracle (e.g. ``git
+archive main hybridplan/search/oracle | tar -x -C DIR``): its package ``DIR/hybridplan/search/oracle``
+is loaded in the same process, beside this one, and the two are timed alternately on every world
+(each run of one is followed by a run of the other), so that a changing load hits both alike; the
+table then also gives the baseline's median, its status and length, and the speed-up.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import pathlib
 import statistics
+import sys
 import time
 
 from hybridplan.datasets import family_scenario
@@ -25,14 +32,29 @@ from hybridplan.datasets.builtin import random_scenario
 from hybridplan.search.oracle import shortest_path
 
 
-def _time(sc, method, repeats):
-    shortest_path(sc, method=method)  # warm-up (imports, caches)
-    times = []
-    res = None
+def _load_baseline(root):
+    """The oracle package of the checkout at ``root``, imported as ``hybridplan.search._oracle_baseline``
+    (its relative imports of the rest of ``hybridplan`` resolve to this checkout's modules)."""
+    pkg = pathlib.Path(root) / "hybridplan" / "search" / "oracle"
+    name = "hybridplan.search._oracle_baseline"
+    spec = importlib.util.spec_from_file_location(name, pkg / "__init__.py", submodule_search_locations=[str(pkg)])
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod.shortest_path
+
+
+def _time(sc, method, repeats, solvers):
+    """Times of each solver of ``solvers`` on ``sc``, run alternately; and their last results."""
+    for f in solvers:
+        f(sc, method=method)  # warm-up (imports, caches)
+    times = [[] for _ in solvers]
+    res = [None] * len(solvers)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        res = shortest_path(sc, method=method)
-        times.append(time.perf_counter() - t0)
+        for k, f in enumerate(solvers):
+            t0 = time.perf_counter()
+            res[k] = f(sc, method=method)
+            times[k].append(time.perf_counter() - t0)
     return times, res
 
 
@@ -43,30 +65,41 @@ def main(argv=None) -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--families", nargs="*", default=["dense-1000", "maze", "rect-passages", "nonconvex"])
     ap.add_argument("--methods", nargs="+", default=["lazy"], choices=["lazy", "full"])
+    ap.add_argument("--baseline", default=None, help="checkout whose oracle is timed alternately with this one")
     args = ap.parse_args(argv)
-    print("| world | seed | method | median ms | min ms | max ms | nodes | edges | status | length |")
-    print("|---|---:|---|---:|---:|---:|---:|---:|---|---:|")
+    solvers = [shortest_path] + ([_load_baseline(args.baseline)] if args.baseline else [])
+    extra = " base median ms | base status | base length | speed-up |" if args.baseline else ""
+    print("| world | seed | method | median ms | min ms | max ms | nodes | edges | status | length |" + extra)
+    print("|---|---:|---|---:|---:|---:|---:|---:|---|---:|" + ("---:|---|---:|---:|" if args.baseline else ""))
     groups = [(f"random-{n}", n, lambda n, s: random_scenario(n, seed=s)) for n in args.sizes]
     groups += [(f, 1000 if f == "dense-1000" else 0, lambda f, s: family_scenario(f, s)) for f in args.families]
     summary = []
     for label, key, make in groups:
         for method in args.methods:
-            medians = []
+            medians, base_medians = [], []
             for seed in args.seeds:
                 sc = make(key if label.startswith("random-") else label, seed)
                 n = len(sc.world.obstacles)
                 reps = max(1, min(args.repeats, 2) if (n >= 1000 and method == "full") else args.repeats)
-                times, res = _time(sc, method, reps)
+                all_times, all_res = _time(sc, method, reps, solvers)
+                times, res = all_times[0], all_res[0]
                 med = 1e3 * statistics.median(times)
                 medians.append(med)
-                print(f"| {label} | {seed} | {method} | {med:.1f} | {1e3 * min(times):.1f} | {1e3 * max(times):.1f} "
-                      f"| {res.n_nodes} | {res.n_edges} | {res.status} | {res.length:.6f} |", flush=True)
-            summary.append((label, method, statistics.median(medians), max(medians)))
+                row = (f"| {label} | {seed} | {method} | {med:.1f} | {1e3 * min(times):.1f} | {1e3 * max(times):.1f} "
+                       f"| {res.n_nodes} | {res.n_edges} | {res.status} | {res.length:.6f} |")
+                if args.baseline:
+                    bmed = 1e3 * statistics.median(all_times[1])
+                    base_medians.append(bmed)
+                    row += f" {bmed:.1f} | {all_res[1].status} | {all_res[1].length:.6f} | {bmed / med:.2f} |"
+                print(row, flush=True)
+            summary.append((label, method, statistics.median(medians), max(medians),
+                            statistics.median(base_medians) if base_medians else None))
     print()
-    print("| world | method | median of medians ms | worst median ms |")
-    print("|---|---|---:|---:|")
-    for label, method, med, worst in summary:
-        print(f"| {label} | {method} | {med:.1f} | {worst:.1f} |")
+    print("| world | method | median of medians ms | worst median ms |" + (" baseline median of medians ms |"
+                                                                           if args.baseline else ""))
+    print("|---|---|---:|---:|" + ("---:|" if args.baseline else ""))
+    for label, method, med, worst, base in summary:
+        print(f"| {label} | {method} | {med:.1f} | {worst:.1f} |" + (f" {base:.1f} |" if base is not None else ""))
 
 
 if __name__ == "__main__":

@@ -667,3 +667,47 @@ def test_lazy_equals_full_with_reach_bounds_on_small_worlds(seed, monkeypatch):
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
     _same_answer(mixed_world(seed))
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_lazy_arc_runs_equal_eager_ones(k):
+    """Blocked runs built a few disks at a time, in random order, answer every free-point and
+    free-arc query like the runs of all disks built at once (the full graph's)."""
+    from hybridplan.search.oracle import problem
+
+    sc = list(_reach_worlds())[k]
+    eager, _, _ = problem.prepare(sc, 1e-10)
+    eager.arcs.build_all()
+    lazy_, _, _ = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    m = eager.m
+    assert lazy_.arcs.n_slots == 0  # nothing is built before it is asked for
+    order = rng.permutation(m)
+    for chunk in np.array_split(order[: m // 2], 7):
+        lazy_.ensure_arcs(np.concatenate([chunk, chunk[:2]]))  # repeats are harmless
+    assert lazy_.arcs.n_slots == len(np.unique(order[: m // 2]))
+    pos = np.nonzero(~eager.is_point)[0]
+    disk = rng.choice(pos, 4000)
+    th = rng.uniform(0, 2 * np.pi, 4000)
+    # tangent-like angles exactly at run ends (shrunk by the tolerance) are the delicate cases
+    assert np.array_equal(lazy_.ends_valid(disk, th), eager.ends_valid(disk, th))
+    tb = rng.uniform(0, 2 * np.pi, 4000)
+    ta, tb = np.minimum(th, tb), np.maximum(th, tb)
+    wrap = rng.uniform(size=4000) < 0.5
+    assert np.array_equal(lazy_.arcs_free(disk, ta, tb, wrap), eager.arcs_free(disk, ta, tb, wrap))
+    assert np.array_equal(lazy_.usable, eager.usable)
+    # not vacuous: both blocked and free points, and free arcs, occur
+    assert 0 < eager.ends_valid(disk, th).mean() < 1 and eager.arcs_free(disk, ta, tb, wrap).any()
+
+
+def test_lazy_search_builds_few_arc_tables():
+    """In a walled-off 10 000-disk world the lazy search builds the blocked runs of few disks."""
+    from hybridplan import random_scenario
+    from hybridplan.search.oracle import lazy, problem
+
+    sc = random_scenario(10000, seed=0)
+    prob, S, G = problem.prepare(sc, 1e-10)
+    lz = lazy._Lazy(prob, S, G)
+    best, parent = lz.search()
+    assert parent is None  # unreachable (proved by exhausting the start's component)
+    assert 0 < prob.arcs.n_slots < prob.m // 10

@@ -52,6 +52,12 @@ def _trees(prob):
     return tr
 
 
+def _bin_dirs():
+    """Unit directions ``(cos, sin)`` of the bins' centres."""
+    psi = (np.arange(BINS) + 0.5) * (_TWO_PI / BINS)
+    return np.cos(psi), np.sin(psi)
+
+
 def margin(prob):
     """Margin of the reach tests: above the rounding error of the geometry, at least ``eps``."""
     return max(prob.eps, 1e-11 * prob.scale)
@@ -69,33 +75,41 @@ def reach_table(prob, center, radius, disk=-1):
     circ, _ = _trees(prob)
     m = margin(prob)
     dpsi = _TWO_PI / BINS
-    psi = (np.arange(BINS) + 0.5) * dpsi
-    cs, sn = np.cos(psi), np.sin(psi)
+    cs_all, sn_all = _bin_dirs()
     center = np.asarray(center, dtype=float)
+    cols = np.arange(BINS)
+    k_done = 0
     for k_near in NEAR:
         k = min(k_near, prob.ncirc)
         _, idx = circ.query(center, k=k)
-        idx = np.atleast_1d(idx)
+        # a wider round adds only the circles beyond the previous round's, and only on the bins
+        # left open: a bound from any subset of blockers is valid (the finite bins keep theirs)
+        idx = np.atleast_1d(idx)[k_done:]
         idx = idx[idx != disk]
         r = prob.R[idx] - prob.eps - m
         keep = r > 0
         idx, r = idx[keep], r[keep]
         if len(idx) == 0:
             break
+        cs, sn = cs_all[cols], sn_all[cols]
         dx = prob.C[idx] - center
         dist = np.hypot(dx[:, 0], dx[:, 1])
         slack = (0.5 * dpsi) * dist[:, None]
-        tau = dx[:, :1] * cs + dx[:, 1:] * sn  # (K, BINS)
+        tau = dx[:, :1] * cs + dx[:, 1:] * sn  # (K, bins)
         cr = dx[:, :1] * sn - dx[:, 1:] * cs  # n_+ . dx, with n_+ = u(psi - pi / 2)
         ahead = tau - slack >= m
         reach = tau + slack
+        rr = r[:, None] - slack
         for side, sgn in ((0, 1.0), (1, -1.0)):
-            delta = sgn * cr - radius
-            cover = ahead & (np.abs(delta) + slack < r[:, None])
-            T[:, side] = np.min(np.where(cover, reach, np.inf), axis=0)
+            cover = ahead & (np.abs(sgn * cr - radius) < rr)
+            T[cols, side] = np.minimum(T[cols, side], np.min(np.where(cover, reach, np.inf), axis=0))
+        k_done = k
         # wider rounds only pay when a few bins are left open (in open space, more blockers close none)
-        if np.isinf(T).mean() > 0.25 or not np.isinf(T).any() or k >= prob.ncirc:
+        open_ = np.isinf(T).any(axis=1)
+        n_open = int(open_.sum())
+        if n_open == 0 or n_open > BINS // 4 or k >= prob.ncirc:
             break
+        cols = np.nonzero(open_)[0]
     if disk >= 0 and not prob.is_point[disk]:
         prob.ensure_arcs([disk])
         base = prob.arc_base(disk)
