@@ -27,9 +27,12 @@ import statistics
 import sys
 import time
 
-from hybridplan.datasets import family_scenario
-from hybridplan.datasets.builtin import random_scenario
-from hybridplan.search.oracle import shortest_path
+# this checkout's package, not an installed one (a script's own folder, not the current one, is on the path)
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+from hybridplan.datasets import family_scenario  # noqa: E402
+from hybridplan.datasets.builtin import random_scenario  # noqa: E402
+from hybridplan.search.oracle import shortest_path  # noqa: E402
 
 
 def _load_baseline(root):
@@ -67,6 +70,9 @@ def main(argv=None) -> None:
     ap.add_argument("--methods", nargs="+", default=["lazy"], choices=["lazy", "full"])
     ap.add_argument("--baseline", default=None, help="checkout whose oracle is timed alternately with this one")
     args = ap.parse_args(argv)
+    print(f"timing {sys.modules[shortest_path.__module__].__file__}"
+          + (f" against {args.baseline}" if args.baseline else ""))
+    print()
     solvers = [shortest_path] + ([_load_baseline(args.baseline)] if args.baseline else [])
     extra = " base median ms | base status | base length | speed-up |" if args.baseline else ""
     print("| world | seed | method | median ms | min ms | max ms | nodes | edges | status | length |" + extra)

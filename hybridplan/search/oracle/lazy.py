@@ -51,7 +51,7 @@ class _Table:
     """Candidate tangent segments leaving one disk (or the start), both tangent points free."""
 
     __slots__ = ("theta", "left", "right", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "h",
-                 "seg", "A", "B", "status", "beg", "end")
+                 "seg", "A", "B", "status", "beg", "end", "own", "best", "row_of")
 
 
 class _Lazy:
@@ -66,6 +66,7 @@ class _Lazy:
         self.seg_free = {}
         self.tables = {}
         self.n_tested = 0
+        self.n_dominated = 0
 
     def node_key(self, seg, side, disk):
         """Node keys of segment ends: a point-disk's ends are one node ``-(10 + disk)``."""
@@ -85,6 +86,10 @@ class _Lazy:
             t.end = int(np.searchsorted(prob.run_start, base + 7.5, side="left"))
         t.h = np.linalg.norm(t.arr - self.G, axis=1)
         t.status = np.full(len(t.theta), -1, dtype=np.int8)
+        # best[r]: the least g + arc with which an expanded node of this disk reaches the tangent
+        # point of row r; row_of: the row whose own end is a given node (see :meth:`search`)
+        t.best = np.full(len(t.theta), math.inf)
+        t.row_of = dict(zip(t.own.tolist(), range(len(t.own)))) if disk >= 0 and not prob.is_point[disk] else {}
         return t
 
     def table(self, disk):
@@ -113,6 +118,7 @@ class _Lazy:
         A = np.where(i_lo[:, None], dep, arr)
         B = np.where(i_lo[:, None], arr, dep)
         tgt = self.node_key(seg, np.where(i_lo, 1, 0), other)
+        own = seg * 2 + np.where(i_lo, 0, 1)  # the node at this disk's end (positive radius)
         # the goal's tangents of this disk (segment from G to the tangent point, as in the full graph)
         gq, gd, gt = _point_tangents(G, C, R, np.array([disk]))
         okg = prob.ends_valid(gd, gt)
@@ -126,6 +132,7 @@ class _Lazy:
         t.dep = np.concatenate([dep, gq])
         t.arr = np.concatenate([arr, np.repeat(self.G[None], ng, axis=0)])
         t.seg = np.concatenate([seg, self.kG + 2 * disk + np.arange(ng)])
+        t.own = np.concatenate([own, np.full(ng, -1)])
         t.A = np.concatenate([A, np.repeat(self.G[None], ng, axis=0)])
         t.B = np.concatenate([B, gq])
         self._prefilter(t, reachable=rows_reachable(prob, T, C[disk], t.dep, t.arr))
@@ -138,7 +145,7 @@ class _Lazy:
         keep = reachable
         ii = np.nonzero(keep)[0]
         keep[ii] = self.prob.segments_free_batch(t.A[ii], t.B[ii], ends_only=True)
-        for name in ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B"):
+        for name in ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own"):
             setattr(t, name, getattr(t, name)[keep])
 
     def start_table(self):
@@ -164,6 +171,7 @@ class _Lazy:
         t.B = t.arr
         t.length = np.linalg.norm(t.B - t.A, axis=1)
         t.seg = seg
+        t.own = np.full(n + 1, -1)
         self._prefilter(t, reachable=rows_reachable(prob, T, S, t.dep, t.arr))
         return self._finish_table(t, -1)
 
@@ -221,8 +229,16 @@ class _Lazy:
                         sweep = cost
                         ok = np.ones(len(cost), dtype=bool)
                     else:
+                        # a node reached more cheaply along a free arc from an expanded node of
+                        # the same disk is dominated: every edge it would generate was generated
+                        # by that node at no greater cost, so its expansion is skipped
+                        r0 = t.row_of.get(node)
+                        if r0 is not None and t.best[r0] <= g:
+                            self.n_dominated += 1
+                            continue
                         sweep, ok = self.arc_sweeps(t, disk, theta)
                         cost = R[disk] * np.abs(sweep)
+                        t.best[ok] = np.minimum(t.best[ok], g + cost[ok])
                 fc = g + cost + t.length + t.h
                 rows = np.nonzero(ok)[0]
                 order = rows[np.argsort(fc[rows], kind="stable")]
