@@ -711,3 +711,29 @@ def test_lazy_search_builds_few_arc_tables():
     best, parent = lz.search()
     assert parent is None  # unreachable (proved by exhausting the start's component)
     assert 0 < prob.arcs.n_slots < prob.m // 10
+
+
+@pytest.mark.parametrize("sc_args", [(400, 0, 0.0), (300, 3, 0.4)])
+def test_dominance_pruning_changes_no_answer(sc_args, monkeypatch):
+    """Skipping nodes dominated along a free arc gives the same length (and status) as expanding
+    them, and it does skip expansions in crowded worlds."""
+    from hybridplan import random_scenario
+    from hybridplan.search.oracle import lazy
+
+    n, seed, c = sc_args
+    sc = random_scenario(n, seed=seed, clearance=c)
+    counts = []
+    real_search = lazy._Lazy.search
+
+    def counting(self):
+        out = real_search(self)
+        counts.append(self.n_dominated)
+        return out
+
+    monkeypatch.setattr(lazy._Lazy, "search", counting)
+    pruned = shortest_path(sc)
+    monkeypatch.setattr(lazy._Lazy, "prune_dominated", False)
+    plain = shortest_path(sc)
+    assert pruned.status == plain.status == "solved"
+    assert math.isclose(pruned.length, plain.length, rel_tol=1e-12)
+    assert counts[0] > 0 and counts[1] == 0

@@ -40,11 +40,15 @@ a batch at a time, so only the disks and segments near the optimal path are ever
 circle: per direction bin and side, the *reach* of its tangent rays is bounded from its nearest
 circles, rows longer than their reach are dropped and far disks outside every open direction cone are
 never enumerated (:mod:`.reach`), so in crowded worlds a table costs about O(k) instead of O(n).
-The preparation (grown obstacles, every disk's blocked arcs) stays O(n k) for k
-overlapping neighbours per disk. See ``benchmarks/bench_oracle.py`` for times.
+A disk's blocked arcs (O(k) for k overlapping neighbours) are built only when a query first
+touches the disk (:mod:`.arcs`), so the preparation is a bucket grid and the lazy search pays only
+for the disks near its expanded nodes; the full graph builds them all. Nodes dominated along a free
+arc by an expanded node of the same disk are not expanded. See ``benchmarks/bench_oracle.py`` for
+times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
-:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.reach` (reach bounds),
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.arcs` (blocked arcs, built
+lazily), :mod:`.reach` (reach bounds),
 :mod:`.full`, :mod:`.lazy`.
 
 Numerical tolerance
