@@ -110,14 +110,17 @@ class _Lazy:
         # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
         T = reach_table(prob, C[disk], float(R[disk]), disk)
         J = candidate_disks(prob, T, C[disk], float(R[disk]), self.ids[self.ids != disk])
-        J = J[prob.usable_of(J)]  # disks with no free point at all are skipped
         lo, hi, typ, tlo, thi = _bitangents_of(C, R, disk, J)
         i_lo = lo == disk
         other = np.where(i_lo, hi, lo)
         th_i = np.where(i_lo, tlo, thi)
         th_o = np.where(i_lo, thi, tlo)
-        dd = np.full(len(lo), disk)
-        ok = prob.ends_valid(dd, th_i) & prob.ends_valid(other, th_o)
+        # row filters, cheapest first: this disk's end free, the segment within its reach, then the
+        # far end free (which builds the far disks' blocked runs: only those of reachable rows)
+        ok = prob.ends_valid(np.full(len(lo), disk), th_i)
+        ok[ok] = rows_reachable(prob, T, C[disk], C[disk] + R[disk] * _unit(th_i[ok]),
+                                C[other[ok]] + R[other[ok]][:, None] * _unit(th_o[ok]))
+        ok[ok] = prob.ends_valid(other[ok], th_o[ok])
         lo, hi, typ, i_lo, other, th_i, th_o = lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok]
         seg = (lo * m + hi) * 4 + typ
         # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
@@ -163,7 +166,9 @@ class _Lazy:
         T = reach_table(prob, S, 0.0)
         if m:
             Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
-            ok = prob.ends_valid(ds, ts)
+            # within reach first: the end test builds the blocked runs of the disks it looks at
+            ok = rows_reachable(prob, T, S, np.repeat(S[None], len(Qs), axis=0), Qs)
+            ok[ok] = prob.ends_valid(ds[ok], ts[ok])
             Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
         else:
             Qs, ds, ts = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
