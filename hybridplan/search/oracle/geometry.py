@@ -23,7 +23,7 @@ def _unit(theta):
     return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
 
 
-class _Grid:
+class _DiskBuckets:
     """Uniform bucket grid over the bounds; each disk is listed in every cell its bounding box meets.
 
     Used to find the disks that may contain a point or cross a short sub-segment without testing

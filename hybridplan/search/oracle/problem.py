@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 from ...world import point_segment_distance, segments_intersect
-from .arcs import ArcRuns
-from .geometry import _KEY, _Grid, _cross
+from .blocked_arcs import ArcRuns
+from .geometry import _KEY, _DiskBuckets, _cross
 
 # ------------------------------------------------------------------------------------------------
 # the problem, prepared
@@ -60,7 +60,7 @@ class _Problem:
             h = max(0.7 * math.sqrt(w * hgt / self.ncirc), float(np.median(Rc)), 1e-9 * self.scale)
         else:
             h = max(w, hgt)
-        self.grid = _Grid(self.bounds, self.C[: self.ncirc], Rc, h)
+        self.buckets = _DiskBuckets(self.bounds, self.C[: self.ncirc], Rc, h)
 
     # -- point tests ------------------------------------------------------------------------
     def points_blocked(self, pts):
@@ -70,8 +70,8 @@ class _Problem:
         e = self.eps
         bad = (pts[:, 0] < x0 - e) | (pts[:, 0] > x1 + e) | (pts[:, 1] < y0 - e) | (pts[:, 1] > y1 + e)
         if self.ncirc and len(pts):
-            ix, iy = self.grid.cell_xy(pts)
-            own, disk = self.grid.gather(ix * self.grid.ny + iy, np.arange(len(pts)))
+            ix, iy = self.buckets.cell_xy(pts)
+            own, disk = self.buckets.gather(ix * self.buckets.ny + iy, np.arange(len(pts)))
             d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
             hit = d < self.R[disk] - e
             bad[own[hit]] = True
@@ -141,7 +141,7 @@ class _Problem:
             return alive
         e = self.eps
         if self.ncirc:
-            g = self.grid
+            g = self.buckets
             D = B - A
             L = np.sqrt(np.einsum("ij,ij->i", D, D))
             # one row per segment and per disk, so that each pair test gathers two contiguous rows
@@ -194,7 +194,7 @@ class _Problem:
         if n == 0:
             return alive
         if self.ncirc:
-            g = self.grid
+            g = self.buckets
             D = B - A
             L = np.sqrt(np.einsum("ij,ij->i", D, D))
             seg_rows = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])
@@ -228,7 +228,7 @@ class _Problem:
 
     def _subsegments_hit(self, A, D, ns, seg_rows, disk_rows, owner, kk, alive):
         """Mark dead the segments ``owner`` whose sub-segment ``kk`` (of ``ns``) meets a grown circle."""
-        g = self.grid
+        g = self.buckets
         corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
         nn = ns[owner]
         a, d = A[owner], D[owner]
@@ -307,7 +307,7 @@ def prepare(scenario, tol):
     when the start or the goal is blocked.
 
     Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
-    free) and ``arcs`` (:class:`.arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
+    free) and ``arcs`` (:class:`.blocked_arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
     with :meth:`_Problem.ends_valid`, :meth:`_Problem.arcs_free` and :meth:`_Problem.usable_of`).
     """
     from ...errors import ScenarioError
