@@ -100,14 +100,15 @@ def _grid_marks(grid, lo: np.ndarray, hi: np.ndarray) -> list:
     return list(grid.cell_centers(rr + r0, cc + c0))
 
 
-def _hull_distances(world: World, hulls: np.ndarray) -> np.ndarray:
+def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None) -> np.ndarray:
     """Exact distance from each hull to the nearest obstacle (negative when they overlap, ``-inf``
-    when an obstacle point lies inside the hull), ``(S,)``."""
+    when an obstacle point lies inside the hull), ``(S,)``. With ``floor > 0`` a value below it
+    is only known to be below it (see :meth:`~hybridplan.world.World.segment_clearance`)."""
     m = hulls.shape[1]
     i, j = np.array(list(combinations(range(m), 2))).T
     if not world.obstacles:
         return np.full(len(hulls), np.inf)
-    d = world.segment_clearance(hulls[:, i], hulls[:, j]).min(axis=1)
+    d = world.segment_clearance(hulls[:, i], hulls[:, j], floor=floor).min(axis=1)
     # an obstacle point strictly inside a hull: the hull meets the obstacle's interior, whatever
     # the clearance and however small the overlap; no slack may accept it
     d[_contains_obstacle(world, hulls)] = -np.inf
@@ -148,7 +149,8 @@ def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth:
     n = 0
     for depth in range(max_depth + 1):
         n += len(cur)
-        d = _hull_distances(world, cur)
+        # a hull closer than the clearance fails whatever its depth: only its failing is needed
+        d = _hull_distances(world, cur, floor=clearance - tol)
         inb = np.all((cur[..., 0] >= x0 - tol) & (cur[..., 0] <= x1 + tol)
                      & (cur[..., 1] >= y0 - tol) & (cur[..., 1] <= y1 + tol), axis=1)
         ok = (d >= clearance - tol) & inb

@@ -14,6 +14,8 @@ from typing import Union
 import numpy as np
 
 from .geometry.occupancy import OccupancyGrid
+from .geometry.polygon_table import PolygonTable, _cross, point_segment_distance, screened_min, segments_intersect
+from .geometry.polygon_table import segment_segment_distance as _segment_segment_distance
 
 __all__ = [
     "Circle",
@@ -24,48 +26,6 @@ __all__ = [
     "point_segment_distance",
     "segments_intersect",
 ]
-
-
-def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Euclidean distance from points ``p`` to segments ``[a, b]`` (all broadcast, shape ``(..., 2)``)."""
-    ab = b - a
-    ap = p - a
-    denom = np.einsum("...i,...i->...", ab, ab)
-    t = np.einsum("...i,...i->...", ap, ab) / np.where(denom > 0, denom, 1.0)
-    t = np.clip(t, 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(p - closest, axis=-1)
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Whether closed segments ``[a, b]`` and ``[c, d]`` meet (broadcast over leading axes)."""
-    d1 = _cross(b - a, c - a)
-    d2 = _cross(b - a, d - a)
-    d3 = _cross(d - c, a - c)
-    d4 = _cross(d - c, b - c)
-    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
-
-    def on_segment(p, q, r, orient):
-        # r collinear with p-q and inside its bounding box
-        return (orient == 0) & (np.minimum(p[..., 0], q[..., 0]) <= r[..., 0]) & (
-            r[..., 0] <= np.maximum(p[..., 0], q[..., 0])
-        ) & (np.minimum(p[..., 1], q[..., 1]) <= r[..., 1]) & (r[..., 1] <= np.maximum(p[..., 1], q[..., 1]))
-
-    touch = on_segment(a, b, c, d1) | on_segment(a, b, d, d2) | on_segment(c, d, a, d3) | on_segment(c, d, b, d4)
-    return proper | touch
-
-
-def _segment_segment_distance(a, b, c, d):
-    """Distance between segments [a, b] and [c, d] (broadcast); zero when they meet."""
-    dist = np.minimum(
-        np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
-        np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
-    )
-    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
 
 
 @dataclass(frozen=True)
@@ -252,6 +212,11 @@ class Polygon:
 
 Obstacle = Union[Circle, Polygon, OccupancyGrid]
 
+#: elements (pairs times edges) a batched polygon pass handles at once: bounds the temporaries
+_BLOCK = 1 << 16
+#: segments whose contact-or-depth test runs at once (each samples 33 points of up to 3 E + 1 pieces)
+_DEPTH_BLOCK = 64
+
 
 @dataclass(frozen=True)
 class World:
@@ -292,6 +257,12 @@ class World:
     def polygon_boxes(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
         """``(lower, upper)`` corners of each polygon's bounding box, in the order of :attr:`polygons`."""
         return tuple((np.min(p._v, axis=0), np.max(p._v, axis=0)) for p in self.polygons)
+
+    @cached_property
+    def polygon_table(self) -> PolygonTable | None:
+        """All polygons' edges in one padded table (``None`` without polygons), for the batched
+        exact distances of :meth:`clearance`, :meth:`signed_distances` and :meth:`segment_clearance`."""
+        return PolygonTable([p._v for p in self.polygons]) if self.polygons else None
 
     @cached_property
     def grids(self) -> tuple[OccupancyGrid, ...]:
@@ -347,8 +318,13 @@ class World:
         out = np.empty(points.shape[:-1] + (len(self.obstacles),))
         if len(self._circle_columns):
             out[..., self._circle_columns] = self._circle_distances(points)
-        for col, poly in zip(self._polygon_columns, self.polygons):
-            out[..., col] = poly.signed_distance(points)
+        if self.polygons:
+            flat = points.reshape(-1, 2)
+            cols = np.empty((len(flat), len(self.polygons)))
+            step = max(1, _BLOCK // (len(self.polygons) * self.polygon_table.ax.shape[1]))
+            for i in range(0, len(flat), step):
+                cols[i : i + step] = self.polygon_table.point_signed_all(flat[i : i + step])
+            out[..., self._polygon_columns] = cols.reshape(points.shape[:-1] + (len(self.polygons),))
         for col, grid in zip(self._grid_columns, self.grids):
             out[..., col] = grid.signed_distance(points)
         return out
@@ -356,12 +332,29 @@ class World:
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """Signed distance of ``points`` ``(..., 2)`` to the nearest obstacle surface, shape ``(...)``.
 
-        ``inf`` where the world has no obstacles.
+        ``inf`` where the world has no obstacles. The minimum over :meth:`signed_distances`; polygons
+        are measured only where their bounding box may be nearer than the nearest obstacle (see
+        :mod:`hybridplan.geometry.polygon_table`), so the value is the same.
         """
         points = np.asarray(points, dtype=float)
         if not self.obstacles:
             return np.full(points.shape[:-1], np.inf)
-        return np.min(self.signed_distances(points), axis=-1)
+        if self._all_circles:
+            return np.min(self._circle_distances(points), axis=-1)
+        flat = points.reshape(-1, 2)
+        out = np.full(len(flat), np.inf)
+        if len(self._circle_columns):
+            out = np.min(self._circle_distances(flat), axis=-1)
+        if self.polygons:
+            tab = self.polygon_table
+            step = max(1, _BLOCK // len(tab))
+            for i0 in range(0, len(flat), step):
+                p = flat[i0 : i0 + step]
+                screened_min(tab.point_gaps(p), out[i0 : i0 + step], lambda i, k: tab.point_signed(p[i], k),
+                             _BLOCK // tab.ax.shape[1])
+        for grid in self.grids:
+            out = np.minimum(out, grid.signed_distance(flat))
+        return out.reshape(points.shape[:-1])
 
     def bounds_margin(self, points: np.ndarray) -> np.ndarray:
         """Distance of ``points`` ``(..., 2)`` to the nearest side of the bounds (negative outside)."""
@@ -372,11 +365,20 @@ class World:
             np.minimum(points[..., 1] - y0, y1 - points[..., 1]),
         )
 
-    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray, *, floor: float | None = None) -> np.ndarray:
         """Exact minimum signed distance from segments ``[a, b]`` ``(..., 2)`` to any obstacle.
 
-        ``inf`` where the world has no obstacles. Polygons and grids are measured only for the
-        segments whose bounding box lies nearer to theirs than the nearest obstacle found so far.
+        ``inf`` where the world has no obstacles. The minimum over the obstacles of their own
+        ``segment_distance``: polygons are measured all at once (:mod:`hybridplan.geometry.polygon_table`)
+        and, like grids, only for the segments whose bounding box may be nearer to theirs than the
+        nearest obstacle so far, or meets it (a contact found first must not hide an obstacle the
+        segment enters).
+
+        With ``floor`` the caller only asks which segments come closer than ``floor``: a value
+        below it is then only known to be below it, so the costly contact-or-depth test of a
+        segment that meets or enters a polygon is skipped where the answer is already known (with
+        ``floor > 0`` every such segment gets 0; otherwise one with an end deeper than ``-floor``
+        inside gets that end's signed distance). Every value at or above ``floor`` is exact.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -392,16 +394,53 @@ class World:
         b2 = np.broadcast_to(b, shape + (2,)).reshape(-1, 2)
         flat = out.reshape(-1).copy()
         seg_lo, seg_hi = np.minimum(a2, b2), np.maximum(a2, b2)
-        boxes = list(zip(self.polygons, self.polygon_boxes)) + [(g, (np.array(g.extent[:2]), np.array(g.extent[2:])))
-                                                                 for g in self.grids]
-        for shape_, (lo, hi) in boxes:
+        if self.polygons:
+            self._polygon_segment_min(a2, b2, flat, floor)
+        for g in self.grids:
+            lo, hi = np.array(g.extent[:2]), np.array(g.extent[2:])
             # the gap between the boxes bounds the distance from below: where it is no smaller than
-            # the nearest obstacle so far this one cannot be the nearest, and the minimum stays exact
+            # the nearest obstacle so far this one cannot be the nearest, and the minimum stays exact;
+            # where it is 0 the grid may be entered, which a contact (0) found so far must not hide
             gap = np.hypot(*np.maximum(0.0, np.maximum(lo - seg_hi, seg_lo - hi)).T)
-            near = np.flatnonzero(gap < flat)
+            near = np.flatnonzero((gap < flat) | (gap <= 0.0))
             if len(near):
-                flat[near] = np.minimum(flat[near], shape_.segment_distance(a2[near], b2[near]))
+                flat[near] = np.minimum(flat[near], g.segment_distance(a2[near], b2[near]))
         return flat.reshape(shape)
+
+    def _polygon_segment_min(self, a: np.ndarray, b: np.ndarray, out: np.ndarray, floor: float | None = None) -> None:
+        """``out = min(out, distance to the nearest polygon)`` for segments ``[a, b]`` ``(n, 2)``, in
+        place: :meth:`Polygon.segment_distance` of every (segment, polygon) pair that screening keeps,
+        all polygons in one pass (for ``floor`` see :meth:`segment_clearance`)."""
+        tab = self.polygon_table
+        step = max(1, _BLOCK // len(tab))
+        for i0 in range(0, len(a), step):
+            sa, sb = a[i0 : i0 + step], b[i0 : i0 + step]
+            screened_min(tab.segment_gaps(sa, sb), out[i0 : i0 + step],
+                         lambda i, k: self._segment_pairs(tab, sa[i], sb[i], k, floor),
+                         max(1, _BLOCK // (4 * tab.ax.shape[1])))
+
+    @staticmethod
+    def _segment_pairs(tab: PolygonTable, a: np.ndarray, b: np.ndarray, k: np.ndarray, floor: float | None):
+        """:meth:`Polygon.segment_distance` of segments ``[a, b]`` ``(m, 2)`` to polygons ``k`` ``(m,)``."""
+        dist, inside = tab.segment_unsigned(a, b, k)
+        # a segment meeting the boundary or with an end inside: contact (0) or entering (< 0),
+        # told apart by cutting it where it meets the boundary and sampling the pieces
+        bad = (dist <= 0.0) | inside
+        if floor is not None and floor > 0.0:
+            dist[bad] = 0.0
+            return dist
+        if floor is not None and np.any(inside):
+            # an end inside, deeper than -floor: a point of the segment below the floor
+            sel = np.flatnonzero(inside)
+            ends = np.minimum(tab.point_signed(a[sel], k[sel]), tab.point_signed(b[sel], k[sel]))
+            deep = ends < floor
+            dist[sel[deep]] = ends[deep]
+            bad[sel[deep]] = False
+        sel = np.flatnonzero(bad)
+        for j in range(0, len(sel), _DEPTH_BLOCK):
+            sj = sel[j : j + _DEPTH_BLOCK]
+            dist[sj] = tab.crossing_depth(a[sj], b[sj], k[sj])
+        return dist
 
     def polyline_clearance(self, path: np.ndarray) -> float:
         """Exact minimum signed distance from a polyline ``(n, 2)`` to any obstacle."""
