@@ -17,7 +17,7 @@ from .metrics import path_metrics, polyline_length
 from .result import PlanResult, Status
 from .scenario import Scenario
 
-__all__ = ["certified_result", "dense_path", "empty_result", "MIN_CURVE_SAMPLES"]
+__all__ = ["certified_result", "uncertified_result", "dense_path", "empty_result", "MIN_CURVE_SAMPLES"]
 
 #: fewest points in the ``path`` of a curve method (formats.md asks for at least 200)
 MIN_CURVE_SAMPLES = 200
@@ -37,21 +37,28 @@ def dense_path(curve: BSplineCurve, scenario: Scenario, densify: bool = True) ->
     and bounds only.
     """
     n = max(MIN_CURVE_SAMPLES, int(np.ceil(curve.length / (0.002 * scenario.world.size))) + 1)
-    lo, hi = curve.domain
-    knots = np.unique(curve.knots[(curve.knots >= lo) & (curve.knots <= hi)])
     while True:
-        per = max(1, int(np.ceil((n - 1) / max(len(knots) - 1, 1))))
-        a, b = knots[:-1], knots[1:]
-        # every span cut into `per` equal steps (np.linspace's arithmetic, all spans at once)
-        u = np.append((np.arange(per)[None, :] * ((b - a) / per)[:, None] + a[:, None]).ravel(), hi)
-        path = curve(u)
-        path[0], path[-1] = scenario.start, scenario.goal
+        path, u = _sample(curve, scenario, n)
         cert = certify_polyline(path, scenario.world, scenario.clearance, None)
         if cert.feasible or not densify or n >= _MAX_CURVE_SAMPLES:
             return path, cert
         n = min(2 * n, _MAX_CURVE_SAMPLES)
         if len(u) >= _MAX_CURVE_SAMPLES:
             return path, cert
+
+
+def _sample(curve: BSplineCurve, scenario: Scenario, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """About ``n`` points of ``curve``, every knot among them, its ends set to the scenario's start
+    and goal: ``(points, parameters)`` (see :func:`dense_path`)."""
+    lo, hi = curve.domain
+    knots = np.unique(curve.knots[(curve.knots >= lo) & (curve.knots <= hi)])
+    per = max(1, int(np.ceil((n - 1) / max(len(knots) - 1, 1))))
+    a, b = knots[:-1], knots[1:]
+    # every span cut into `per` equal steps (np.linspace's arithmetic, all spans at once)
+    u = np.append((np.arange(per)[None, :] * ((b - a) / per)[:, None] + a[:, None]).ravel(), hi)
+    path = curve(u)
+    path[0], path[-1] = scenario.start, scenario.goal
+    return path, u
 
 
 def _check_ends(cert: Certificate, ends: np.ndarray, scenario: Scenario) -> Certificate:
@@ -180,6 +187,26 @@ def certified_result(
         certificate=cert,
         options=opts,
     )
+
+
+def uncertified_result(scenario: Scenario, method: str, *, curve: BSplineCurve, message: str,
+                       timings: dict[str, float] | None = None, history: dict[str, list] | None = None,
+                       seed: int | None = None, options: Any = None,
+                       metrics: dict[str, Any] | None = None) -> PlanResult:
+    """The result of a curve that was not checked (a stage whose certificate nothing needed).
+
+    Never feasible, whatever the curve: the status is ``APPROXIMATE``, ``certificate`` is ``None``,
+    the message says so, and ``path`` is the plain sample :func:`dense_path` starts from. The
+    metrics are the caller's (no exact distances are computed).
+    """
+    path, _ = _sample(curve, scenario, max(MIN_CURVE_SAMPLES,
+                                           int(np.ceil(curve.length / (0.002 * scenario.world.size))) + 1))
+    opts = dataclasses.asdict(options) if dataclasses.is_dataclass(options) else dict(options or {})
+    return PlanResult(scenario=scenario.name, method=method, status=Status.APPROXIMATE,
+                      message=f"{message}; not certified (its certificate was not needed)", path=path,
+                      feasible=False, length=float(curve.length), curve=curve, timings=dict(timings or {}),
+                      metrics=dict(metrics or {}), history=dict(history or {}), seed=seed, stages={},
+                      certificate=None, options=opts)
 
 
 def empty_result(scenario: Scenario, method: str, status: Status, message: str, **kw) -> PlanResult:

@@ -15,8 +15,10 @@
    the certified exact route itself is returned (tangent segments and arcs: G1, feasible when no
    curvature bound is set) and the message says so.
 
-Every candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's result is
-returned as it is. Worlds with occupancy grids go through :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid`
+The PSO's curve is certified only when the plan depends on it (its route is tried after the exact
+one, or it is shorter than every certified refinement, or nothing else is certified). Every
+candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's
+result is returned as it is. Worlds with occupancy grids go through :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid`
 (lattice route, IPOPT refinement with the grid's smooth distance field).
 """
 
@@ -30,7 +32,8 @@ import numpy as np
 
 from ..certified_result import certified_result
 from ..search.lattice import grid_search
-from .hybrid_nlp import _UNREACHABLE, global_stage, run_nlp_hybrid
+from .hybrid_nlp import _UNREACHABLE, global_search, run_nlp_hybrid
+from .swarm import outcome_result, outcome_uncertified
 from .hybrid_options import HybridOptions
 from .registry import coerce_options, register_method
 from ..result import PlanResult, Status
@@ -82,7 +85,7 @@ def _dubins_routes(scenario: Scenario, rho: float, most: int = 3):
     base = scenario.replace(start_heading=None, goal_heading=None)
     core, orc, verdict = _core_route(base)
     if verdict == "unreachable":
-        return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), ""
+        return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), "", None
     routes: list[tuple[str, np.ndarray]] = []
     for leg in (0.0, 1.0, 2.0):
         if leg == 0.0:
@@ -111,11 +114,60 @@ def _dubins_routes(scenario: Scenario, rho: float, most: int = 3):
             break
     why_not = "" if routes else ("no free Dubins manoeuvre joins the headings to the route "
                                  "(not a proof: the route's class may be the wrong one)")
-    return routes, verdict, "", orc, (False, False), why_not
+    return routes, verdict, "", orc, (False, False), why_not, None
 
 
-def _routes(scenario: Scenario, pso_res: PlanResult):
-    """Candidate routes, shortest class first: ``(routes, verdict, why_unreachable, oracle, hold, why_not)``.
+class _PSOStage:
+    """The global search's result, certified only once something needs to know whether it is feasible.
+
+    The default method mostly returns a refined exact route, shorter than the PSO's curve; its
+    certificate is then never looked at, and ``stage()`` is the uncertified result
+    (:func:`~hybridplan.methods.swarm.outcome_uncertified`: never feasible, the message says so).
+    """
+
+    def __init__(self, scenario: Scenario, options: HybridOptions, seed: int, s):
+        self.scenario, self.options, self.seed, self.search = scenario, options, seed, s
+        self.curve = s.family.curve(s.best_points)
+        self.length = float(self.curve.length)
+        self._result: PlanResult | None = None
+
+    @property
+    def result(self) -> PlanResult:
+        """The certified result (certified on first use)."""
+        if self._result is None:
+            self._result = outcome_result(self.scenario, "pso", self.options.pso, self.seed, self.search)
+        return self._result
+
+    def stage(self) -> PlanResult:
+        """``stages["pso"]``: the certified result if it was needed, else the uncertified one."""
+        if self._result is not None:
+            return self._result
+        return outcome_uncertified(self.scenario, "pso", self.options.pso, self.seed, self.search)
+
+    @property
+    def certify_seconds(self) -> float:
+        return self._result.timings.get("certify", 0.0) if self._result is not None else 0.0
+
+    def metrics(self) -> dict[str, Any]:
+        """``pso_length``, and ``pso_feasible`` (``None`` when the certificate was not needed)."""
+        return {"pso_length": self.length, "pso_feasible": None if self._result is None else self._result.feasible}
+
+
+def _pso_route(scenario: Scenario, pso: _PSOStage, exact: np.ndarray | None) -> np.ndarray | None:
+    """The PSO's own route when its curve is certified and goes round the obstacles another way."""
+    if not pso.result.feasible:
+        return None
+    route = taut_route(scenario, pso.result.path)
+    if exact is None or homotopy_signature(route, scenario) != homotopy_signature(exact, scenario):
+        return route
+    return None
+
+
+def _routes(scenario: Scenario, pso: _PSOStage):
+    """Candidate routes, shortest class first: ``(routes, verdict, why_unreachable, oracle, hold, why_not,
+    later)``; ``later()`` is the PSO's route (or ``None``), to try after the others (``later`` is
+    ``None`` where there is none to try): asked for only when they do not settle the plan, so the
+    PSO's curve is certified only then. When there is no other route it is asked for here.
 
     With headings each route starts (ends) with a short leg along the heading
     (:func:`~hybridplan.search.routes.heading_legs`) and the exact or lattice route runs between
@@ -132,7 +184,7 @@ def _routes(scenario: Scenario, pso_res: PlanResult):
         step = 0.02 * scenario.world.size
         a, b, why = heading_legs(scenario, step)
         if why:
-            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required"
+            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required", None
         changes = {"start_heading": None, "goal_heading": None}
         if a is not None:
             changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
@@ -162,12 +214,13 @@ def _routes(scenario: Scenario, pso_res: PlanResult):
         gi = gs if inner is scenario else grid_search(inner)
         if gi.solved:
             routes.append(("lattice", legs(np.asarray(gi.path))))
-    if pso_res.feasible and inner is scenario:
-        pso_route = taut_route(scenario, pso_res.path)
-        if exact is None or homotopy_signature(pso_route, scenario) != homotopy_signature(exact, scenario):
-            routes.append(("pso", pso_route))
+    later = (lambda: _pso_route(scenario, pso, exact)) if inner is scenario else None
+    if later is not None and not routes:
+        route, later = later(), None
+        if route is not None:
+            routes.append(("pso", route))
     why_not = "" if routes or verdict == "unreachable" else "no route along the headings was found"
-    return routes, verdict, why_unreachable, orc, hold, why_not
+    return routes, verdict, why_unreachable, orc, hold, why_not, later
 
 
 def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
@@ -218,29 +271,48 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     after it is deterministic). Of a ``time_limit`` (seconds) the PSO may use 60 %; later stages start
     no new iteration after it. ``callback(iteration, best_cost)`` follows the PSO.
     ``stages["pso"]`` of the result holds the global search's own result and ``stages["refine"]``
-    the winning refinement's.
+    the winning refinement's. The PSO's curve is certified only where the plan depends on it (its
+    route is tried, or it is shorter than every certified refinement, or nothing else is
+    certified); otherwise its stage is uncertified (never feasible) and the metric
+    ``pso_feasible`` is ``None``.
     """
     options = coerce_options(HybridOptions, options)
-    deadline, s, pso_res = global_stage(scenario, options, seed, time_limit, callback)
-    timings: dict[str, float] = {"pso": s.seconds, "certify": pso_res.timings.get("certify", 0.0)}
+    deadline, s = global_search(scenario, options, seed, time_limit, callback)
+    pso = _PSOStage(scenario, options, seed, s)
+    timings: dict[str, float] = {"pso": s.seconds, "certify": 0.0}
     t1 = time.perf_counter()
-    common = dict(seed=seed, options=options, stages={"pso": pso_res})
-    base_metrics = {"pso_length": pso_res.length, "pso_feasible": pso_res.feasible}
-    routes, verdict, why_unreachable, orc, hold, why_not = _routes(scenario, pso_res)
-    timings["graph"] = time.perf_counter() - t1
-    if verdict == "unreachable":
-        return certified_result(scenario, "hybrid", curve=pso_res.curve, status=Status.INFEASIBLE, message=why_unreachable,
-                      timings=timings, metrics={**base_metrics, "route": None},
-                      history={"best_cost": s.history.get("best_cost", [])}, **common)
-    if why_not:
-        return certified_result(scenario, "hybrid", curve=pso_res.curve, status=Status.FAILED, message=why_not,
-                      timings=timings, metrics={**base_metrics, "route": None},
-                      history={"best_cost": s.history.get("best_cost", [])}, **common)
+
+    def common():
+        # the PSO's certificate is added to the plan's wherever it was needed
+        timings["certify"] = certify_candidates + pso.certify_seconds
+        return dict(seed=seed, options=options, stages={"pso": pso.stage()})
+
+    certify_candidates = 0.0
+    routes, verdict, why_unreachable, orc, hold, why_not, later = _routes(scenario, pso)
+    timings["graph"] = time.perf_counter() - t1 - pso.certify_seconds
+    if verdict == "unreachable" or why_not:
+        c = common()
+        return certified_result(scenario, "hybrid", curve=pso.curve,
+                                status=Status.INFEASIBLE if verdict == "unreachable" else Status.FAILED,
+                                message=why_unreachable if verdict == "unreachable" else why_not,
+                                timings=timings, metrics={**pso.metrics(), "route": None},
+                                history={"best_cost": s.history.get("best_cost", [])}, **c)
 
     candidates: list[PlanResult] = []
-    for name, route in routes:
+    queue, names = list(routes), [n for n, _ in routes]
+    while queue or later is not None:
         if deadline is not None and time.perf_counter() >= deadline:
             break
+        if not queue:
+            # the other routes did not settle the plan: now the PSO's route is wanted
+            t2, before = time.perf_counter(), pso.certify_seconds
+            route, later = later(), None
+            timings["graph"] += time.perf_counter() - t2 - (pso.certify_seconds - before)
+            if route is None:
+                break
+            queue.append(("pso", route))
+            names.append("pso")
+        name, route = queue.pop(0)
         if name.startswith("dubins"):
             cand = _nlp_candidate(scenario, name, route, options, deadline)
             candidates.append(cand)
@@ -257,31 +329,37 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         if res.feasible and name == "exact" and scenario.max_curvature is None:
             break
     certified = [r for r in candidates if r.feasible]
-    for k in ("corridor", "certify", "nlp_build", "solve"):
+    for k in ("corridor", "nlp_build", "solve"):
         if k in timings or any(k in r.timings for r in candidates):
             timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
+    certify_candidates = sum(r.timings.get("certify", 0.0) for r in candidates)
     history = {"best_cost": list(s.history.get("best_cost", []))}
-    if certified and pso_res.feasible and pso_res.length < min(r.length for r in certified):
-        return certified_result(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
-                      message=f"every refined route is longer than the certified PSO path "
-                              f"({min(r.length for r in certified):.6g} > {pso_res.length:.6g}); returning the PSO path",
-                      metrics={**base_metrics, "route": "pso-curve", "ipopt_iterations": 0}, **common)
+    # the PSO's curve can only win when it is shorter: its certificate is wanted only then
+    if certified and pso.length < min(r.length for r in certified) and pso.result.feasible:
+        c = common()
+        return certified_result(scenario, "hybrid", curve=pso.curve, timings=timings, history=history,
+                                message=f"every refined route is longer than the certified PSO path "
+                                        f"({min(r.length for r in certified):.6g} > {pso.length:.6g}); "
+                                        f"returning the PSO path",
+                                metrics={**pso.metrics(), "route": "pso-curve", "ipopt_iterations": 0}, **c)
     if certified:
         best = min(certified, key=lambda r: r.length)
+        c = common()
         best.timings = {**timings, **{k: v for k, v in best.timings.items() if k not in timings}}
-        best.metrics.update(base_metrics)
-        best.metrics.update({"routes": [n for n, _ in routes], "certified_candidates": len(certified)})
+        best.metrics.update(pso.metrics())
+        best.metrics.update({"routes": names, "certified_candidates": len(certified)})
         best.metrics.setdefault("ipopt_iterations", 0)
         best.history = {**history, **best.history}
         best.message = f"PSO ({s.nit} iterations); " + best.message
         best.seed, best.options = seed, dataclasses.asdict(options)
-        best.stages = {"pso": pso_res, "refine": dataclasses.replace(best, method="corridor", stages={})}
+        best.stages = {"pso": c["stages"]["pso"], "refine": dataclasses.replace(best, method="corridor", stages={})}
         return best
-    if pso_res.feasible:
+    if pso.result.feasible:
         why = candidates[0].message if candidates else "no route was refined"
-        return certified_result(scenario, "hybrid", curve=pso_res.curve, timings=timings, history=history,
-                      message=f"no refined route was certified ({why}); returning the certified PSO path",
-                      metrics={**base_metrics, "route": "pso-curve", "ipopt_iterations": 0}, **common)
+        c = common()
+        return certified_result(scenario, "hybrid", curve=pso.curve, timings=timings, history=history,
+                                message=f"no refined route was certified ({why}); returning the certified PSO path",
+                                metrics={**pso.metrics(), "route": "pso-curve", "ipopt_iterations": 0}, **c)
     if orc is None:
         # occupancy grids: the sampled-constraint NLP on the grid's smooth field, from the lattice route
         return run_nlp_hybrid(scenario, options, seed=seed,
@@ -292,16 +370,18 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
 
         g = run_graph(scenario, GraphOptions())
         if g.feasible:
+            c = common()
             g.timings = {**timings, "graph": timings["graph"] + g.timings.get("graph", 0.0)}
-            g.metrics.update({**base_metrics, "route": "exact-polyline", "ipopt_iterations": 0})
+            g.metrics.update({**pso.metrics(), "route": "exact-polyline", "ipopt_iterations": 0})
             why = candidates[0].message if candidates else "no route was refined"
             g.message = (f"no smooth curve was certified ({why}); returning the certified exact tangent-graph "
                          f"route (segments and arcs, G1, not curvature-continuous)")
             return dataclasses.replace(g, method="hybrid", seed=seed, options=dataclasses.asdict(options),
-                                       stages={"pso": pso_res}, history=history)
+                                       stages=c["stages"], history=history)
     timed_out = deadline is not None and time.perf_counter() >= deadline
-    shown = candidates[0] if candidates else pso_res
+    shown = candidates[0] if candidates else pso.result
+    c = common()
     return certified_result(scenario, "hybrid", curve=shown.curve, timings=timings, history=history,
-                  status=Status.TIMEOUT if timed_out else None,
-                  message=f"no certified path found ({shown.message})",
-                  metrics={**base_metrics, "route": None, "ipopt_iterations": 0}, **common)
+                            status=Status.TIMEOUT if timed_out else None,
+                            message=f"no certified path found ({shown.message})",
+                            metrics={**pso.metrics(), "route": None, "ipopt_iterations": 0}, **c)

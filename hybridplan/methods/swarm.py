@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..certified_result import certified_result
+from ..certified_result import certified_result, uncertified_result
 from ..search.cost import DEFAULT_BETA, SwarmCost, seed_cost
 from ..curves import CURVE_KINDS, CurveFamily, curve_family
 from ..options import Int, OneOf, Real, nested, option, options_dataclass
@@ -27,7 +27,7 @@ from ..result import PlanResult, Status
 from ..scenario import Scenario
 
 __all__ = ["SeedPlannerOptions", "BezierPSOOptions", "SplinePSOOptions", "DMSPSOOptions", "SearchOutcome",
-           "search", "run_pso", "run_pso_bezier", "run_pso_spline", "run_dms_pso"]
+           "search", "outcome_result", "outcome_uncertified", "run_pso", "run_pso_bezier", "run_pso_spline", "run_dms_pso"]
 
 
 #: the curve family's check, shared by the options types that only change its default
@@ -171,21 +171,12 @@ def search(
     )
 
 
-def outcome_result(scenario: Scenario, method: str, options: SeedPlannerOptions, seed: int, s: SearchOutcome) -> PlanResult:
-    """The :class:`PlanResult` of a search outcome (certified by :func:`hybridplan.certified_result.certified_result`)."""
-    t1 = time.perf_counter()
-    curve = s.family.curve(s.best_points)
-    status = Status.TIMEOUT if s.stop_reason == "time_limit" and s.best_violation > 0 else None
-    result = certified_result(
-        scenario,
-        method,
-        curve=curve,
-        status=status,
+def _outcome_fields(s: SearchOutcome) -> dict:
+    """The message, timings, history and metrics of a search outcome's result."""
+    return dict(
         message=f"PSO stopped after {s.nit} iterations ({s.stop_reason}); seed cost {s.best_cost:.6g}",
         timings={"pso": s.seconds},
         history=s.history,
-        seed=seed,
-        options=options,
         metrics={
             "cost": s.best_cost,
             "sampled_length": s.best_length,
@@ -194,8 +185,25 @@ def outcome_result(scenario: Scenario, method: str, options: SeedPlannerOptions,
             "evaluations": s.nfev,
         },
     )
+
+
+def outcome_result(scenario: Scenario, method: str, options: SeedPlannerOptions, seed: int, s: SearchOutcome) -> PlanResult:
+    """The :class:`PlanResult` of a search outcome (certified by :func:`hybridplan.certified_result.certified_result`)."""
+    t1 = time.perf_counter()
+    curve = s.family.curve(s.best_points)
+    status = Status.TIMEOUT if s.stop_reason == "time_limit" and s.best_violation > 0 else None
+    result = certified_result(scenario, method, curve=curve, status=status, seed=seed, options=options,
+                              **_outcome_fields(s))
     result.timings["certify"] = time.perf_counter() - t1
     return result
+
+
+def outcome_uncertified(scenario: Scenario, method: str, options: SeedPlannerOptions, seed: int,
+                        s: SearchOutcome) -> PlanResult:
+    """The result of a search outcome whose certificate nothing needed: never feasible (see
+    :func:`hybridplan.certified_result.uncertified_result`)."""
+    return uncertified_result(scenario, method, curve=s.family.curve(s.best_points), seed=seed, options=options,
+                              **_outcome_fields(s))
 
 
 def _make_runner(method: str):
