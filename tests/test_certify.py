@@ -290,3 +290,21 @@ def test_rrtstar_polyline_with_curvature_bound_is_never_feasible():
     # three distant vertices: the Menger curvature is tiny, but the vertex turns by ~20 degrees
     res = certified_result(scen, "rrtstar", path=np.array([[1.0, 1.0], [5.0, 2.5], [9.0, 2.0]]))
     assert not res.feasible and "unbounded" in res.message
+
+
+def test_uncertified_result_is_never_feasible():
+    """A stage whose certificate nothing needed is reported as unchecked, even for a free curve."""
+    from hybridplan.certified_result import certified_result, uncertified_result
+    from hybridplan.result import Status
+    from hybridplan.scenario import Scenario
+
+    world = World((-1.0, -5.0, 11.0, 5.0), (Polygon(((4.0, 1.0), (6.0, 1.0), (5.0, 3.0))),))
+    scen = Scenario(name="line", world=world, start=(0.0, 0.0), goal=(10.0, 0.0))
+    curve = _line_curve(3)
+    checked = certified_result(scen, "pso", curve=curve)
+    assert checked.feasible  # the curve is free: only the missing certificate makes the difference
+    res = uncertified_result(scen, "pso", curve=curve, message="PSO stopped")
+    assert not res.feasible and res.status == Status.APPROXIMATE and res.certificate is None
+    assert "not certified" in res.message
+    assert res.length == pytest.approx(checked.length) and len(res.path) >= 200
+    np.testing.assert_array_equal(res.path[[0, -1]], [scen.start, scen.goal])

@@ -385,3 +385,98 @@ def test_to_dicts_roundtrip_values():
     d = w.to_dicts()
     assert d[0] == {"type": "circle", "center": [-2.0, -2.0], "radius": 0.5}
     assert d[1]["type"] == "polygon" and d[1]["vertices"] == [list(v) for v in L_SHAPE]
+
+
+# --------------------------------------------------------------------------------------------
+# the batched polygon kernels (geometry/polygon_table.py) against the per-polygon methods
+
+
+def _kernel_world():
+    """Convex and nonconvex polygons of different edge counts (the table pads them), touching
+    and overlapping one another, a circle among them."""
+    shift = lambda vs, dx, dy: tuple((x + dx, y + dy) for x, y in vs)  # noqa: E731
+    polys = [Polygon(tuple(SQUARE)), Polygon(shift(L_SHAPE, 3.0, 0.0)), Polygon(tuple(star())),
+             Polygon(shift(TRIANGLE, -4.0, 1.0)), Polygon(shift(SQUARE, 2.0, 2.0)),   # touches the square's corner
+             Polygon(shift(L_SHAPE[::-1], -1.5, -3.5))]
+    return World((-6.0, -6.0, 7.0, 6.0), (polys[0], Circle((5.0, -3.0), 0.7), *polys[1:]))
+
+
+def _kernel_points(w, rng, n=400):
+    """Random points, every vertex, edge midpoints and points just off the edges."""
+    verts = [np.asarray(p.vertices, float) for p in w.polygons]
+    v = np.concatenate(verts)
+    mids = np.concatenate([0.5 * (p + np.roll(p, -1, axis=0)) for p in verts])
+    x0, y0, x1, y1 = w.bounds
+    return np.concatenate([rng.uniform([x0, y0], [x1, y1], size=(n, 2)), v, mids, mids + 1e-9, mids - 1e-9])
+
+
+def _kernel_segments(w, rng, n=400):
+    """Random segments of every length, edges and half edges (run along the boundary), vertex to
+    vertex (through the inside or along the outside), ending on an edge, wholly inside."""
+    pts = _kernel_points(w, rng, n)
+    a = pts[rng.integers(0, len(pts), n)]
+    b = a + rng.normal(size=a.shape) * rng.choice([1e-3, 0.3, 3.0], size=(n, 1))
+    segs = [(a, b)]
+    for p in w.polygons:
+        v = np.asarray(p.vertices, float)
+        nxt = np.roll(v, -1, axis=0)
+        segs += [(v, nxt), (v, 0.5 * (v + nxt)), (v, np.roll(v, -2, axis=0)), (v - (nxt - v), v),
+                 (np.full_like(v, v.mean(axis=0)), 0.5 * (v + nxt))]
+    return np.concatenate([s[0] for s in segs]), np.concatenate([s[1] for s in segs])
+
+
+def test_batched_point_distances_equal_per_polygon_ones():
+    w = _kernel_world()
+    p = _kernel_points(w, np.random.default_rng(21))
+    ref = np.stack([o.signed_distance(p) for o in w.obstacles], axis=-1)
+    # bit for bit: the batched pass does the per-polygon arithmetic
+    np.testing.assert_array_equal(w.signed_distances(p), ref)
+    np.testing.assert_array_equal(w.clearance(p), ref.min(axis=-1))
+    m = len(p) - len(p) % 4
+    np.testing.assert_array_equal(w.clearance(p[:m].reshape(-1, 4, 2)), ref[:m].min(axis=-1).reshape(-1, 4))
+    assert np.any(ref == 0.0) and np.any(ref < 0)  # on-vertex and inside points were measured
+
+
+def test_batched_segment_distances_equal_per_polygon_ones():
+    w = _kernel_world()
+    a, b = _kernel_segments(w, np.random.default_rng(22))
+    per = np.stack([o.segment_distance(a, b) for o in w.obstacles], axis=-1)
+    got = w.segment_clearance(a, b)
+    np.testing.assert_array_equal(got, per.min(axis=-1))
+    # touching (0, contact) and entering (< 0) both occur and are told apart as before
+    assert np.any(got == 0.0) and np.any(got < 0) and np.any(got > 0)
+
+
+def test_batched_crossing_depth_equals_per_polygon_one():
+    w = _kernel_world()
+    a, b = _kernel_segments(w, np.random.default_rng(23))
+    tab = w.polygon_table
+    for k, poly in enumerate(w.polygons):
+        dist, inside = tab.segment_unsigned(a, b, np.full(len(a), k))
+        bad = (dist <= 0) | inside
+        assert np.any(bad)
+        np.testing.assert_array_equal(tab.crossing_depth(a[bad], b[bad], np.full(int(bad.sum()), k)),
+                                      poly._crossing_depth(a[bad], b[bad]))
+
+
+def test_contact_with_one_obstacle_does_not_hide_entering_another():
+    # the segment ends on the first square's edge (contact) and runs into the second square
+    first, second = Polygon(tuple(SQUARE)), Polygon(((3.0, 0.0), (5.0, 0.0), (5.0, 2.0), (3.0, 2.0)))
+    a, b = np.array([2.0, 1.0]), np.array([4.0, 1.0])
+    for obstacles in ((first, second), (second, first), (Circle((3.0, 3.0), 2.0), second)):
+        w = World((-6.0, -6.0, 6.0, 6.0), obstacles)
+        assert float(w.segment_clearance(a, b)) < 0
+        assert w.polyline_clearance(np.array([[2.0, -1.0], a, b])) < 0
+
+
+def test_segment_clearance_floor_keeps_values_above_it_exact():
+    w = _kernel_world()
+    a, b = _kernel_segments(w, np.random.default_rng(24))
+    exact = w.segment_clearance(a, b)
+    for floor in (0.3, 1e-12, 0.0, -1e-12, -0.05):
+        got = w.segment_clearance(a, b, floor=floor)
+        above = exact >= floor
+        np.testing.assert_array_equal(got[above], exact[above])
+        # below the floor a value is only known to be below it (with a positive floor, a segment that
+        # meets or enters a polygon gets 0)
+        assert np.all(got[~above] < floor)

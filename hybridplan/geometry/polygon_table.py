@@ -84,21 +84,26 @@ def _on_segment(px, py, qx, qy, rx, ry, orient):
 
 
 def _seg_seg(sx, sy, tx, ty, ax, ay, bx, by, abx, aby, den):
-    """:func:`segment_segment_distance` of segments ``[s, t]`` and edges ``[a, b]`` (planes broadcast)."""
+    """:func:`segment_segment_distance` of segments ``[s, t]`` and a polygon's edges ``[a, b]`` (planes
+    broadcast, edges along the last axis): equal to it after the minimum over the edges, not edge by
+    edge (each vertex's distance to the segment is counted at the edge it starts)."""
     stx, sty = tx - sx, ty - sy
     st2 = stx * stx + sty * sty
     sden = np.where(st2 > 0, st2, 1.0)
+    # the edges' far ends are the next edges' near ends (the padding repeats edge 0): the minimum
+    # over the edges needs the vertices' distances to the segment once
     dist = np.minimum(np.minimum(_psd(sx, sy, ax, ay, abx, aby, den), _psd(tx, ty, ax, ay, abx, aby, den)),
-                      np.minimum(_psd(ax, ay, sx, sy, stx, sty, sden), _psd(bx, by, sx, sy, stx, sty, sden)))
+                      _psd(ax, ay, sx, sy, stx, sty, sden))
     d1 = stx * (ay - sy) - sty * (ax - sx)
     d2 = stx * (by - sy) - sty * (bx - sx)
     d3 = abx * (sy - ay) - aby * (sx - ax)
     d4 = abx * (ty - ay) - aby * (tx - ax)
     meet = (d1 * d2 < 0) & (d3 * d4 < 0)
-    meet |= _on_segment(sx, sy, tx, ty, ax, ay, d1)
-    meet |= _on_segment(sx, sy, tx, ty, bx, by, d2)
-    meet |= _on_segment(ax, ay, bx, by, sx, sy, d3)
-    meet |= _on_segment(ax, ay, bx, by, tx, ty, d4)
+    # the touching cases need an exact zero orientation: rare, so only tested where one occurs
+    for p, q, r, orient in (((sx, sy), (tx, ty), (ax, ay), d1), ((sx, sy), (tx, ty), (bx, by), d2),
+                            ((ax, ay), (bx, by), (sx, sy), d3), ((ax, ay), (bx, by), (tx, ty), d4)):
+        if np.any(orient == 0):
+            meet |= _on_segment(*p, *q, *r, orient)
     dist[meet] = 0.0
     return dist
 
@@ -106,7 +111,8 @@ def _seg_seg(sx, sy, tx, ty, ax, ay, bx, by, abx, aby, den):
 def screened_min(gap: np.ndarray, best: np.ndarray, measure, block: int) -> None:
     """``best = min(best, measure(rows, polygons))`` over the pairs that may lower it, in place.
 
-    ``gap`` ``(n, P)`` bounds each pair's distance from below. Each row's pair of least gap is
+    ``gap`` ``(n, P)`` bounds each pair's distance from below (``n P`` no more than ``block / 4``
+    pairs are all measured at once: screening them would cost more). Each row's pair of least gap is
     measured first (it is usually the nearest polygon, so its exact distance is a tight bound);
     then only the pairs whose gap is no larger than the bound so far are. A relative slack of
     1e-12 absorbs the rounding of the gaps, and a polygon meeting the point or segment (gap 0) is
@@ -114,6 +120,12 @@ def screened_min(gap: np.ndarray, best: np.ndarray, measure, block: int) -> None
     obstacle that is entered.
     """
     if not gap.size:
+        return
+    n, n_poly = gap.shape
+    if gap.size <= block // 4:
+        # few pairs: measuring them all in one pass costs less than screening them
+        vals = measure(np.repeat(np.arange(n), n_poly), np.tile(np.arange(n_poly), n))
+        best[:] = np.minimum(best, vals.reshape(n, n_poly).min(axis=1))
         return
     gap = gap * (1.0 - 1e-12)
     rows = np.arange(len(gap))

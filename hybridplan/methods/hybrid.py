@@ -16,7 +16,8 @@
    curvature bound is set) and the message says so.
 
 The PSO's curve is certified only when the plan depends on it (its route is tried after the exact
-one, or it is shorter than every certified refinement, or nothing else is certified). Every
+one, or it is shorter than every certified refinement yet not than the exact optimum, or nothing
+else is certified). Every
 candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's
 result is returned as it is. Worlds with occupancy grids go through :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid`
 (lattice route, IPOPT refinement with the grid's smooth distance field).
@@ -272,9 +273,9 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     no new iteration after it. ``callback(iteration, best_cost)`` follows the PSO.
     ``stages["pso"]`` of the result holds the global search's own result and ``stages["refine"]``
     the winning refinement's. The PSO's curve is certified only where the plan depends on it (its
-    route is tried, or it is shorter than every certified refinement, or nothing else is
-    certified); otherwise its stage is uncertified (never feasible) and the metric
-    ``pso_feasible`` is ``None``.
+    route is tried, or it is shorter than every certified refinement but not shorter than the
+    exact optimum, or nothing else is certified); otherwise its stage is uncertified (never
+    feasible) and the metric ``pso_feasible`` is ``None``.
     """
     options = coerce_options(HybridOptions, options)
     deadline, s = global_search(scenario, options, seed, time_limit, callback)
@@ -334,8 +335,10 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
             timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
     certify_candidates = sum(r.timings.get("certify", 0.0) for r in candidates)
     history = {"best_cost": list(s.history.get("best_cost", []))}
-    # the PSO's curve can only win when it is shorter: its certificate is wanted only then
-    if certified and pso.length < min(r.length for r in certified) and pso.result.feasible:
+    # the PSO's curve can only win when it is shorter, and no feasible curve is shorter than the
+    # exact optimum: its certificate is wanted only between the two
+    below_optimum = orc is not None and orc.solved and pso.length < orc.length * (1.0 - 1e-9)
+    if certified and pso.length < min(r.length for r in certified) and not below_optimum and pso.result.feasible:
         c = common()
         return certified_result(scenario, "hybrid", curve=pso.curve, timings=timings, history=history,
                                 message=f"every refined route is longer than the certified PSO path "
