@@ -65,39 +65,48 @@ class HullProof:
 
 
 def _contains_obstacle(world: World, hulls: np.ndarray) -> np.ndarray:
-    """Whether an obstacle lies (partly) inside a hull without reaching its edges, ``(S,)``."""
+    """Whether an obstacle lies (partly) inside a hull without reaching its edges, ``(S,)``.
+
+    Called where every hull edge keeps out of every obstacle (contact allowed): an obstacle that
+    meets a hull's interior then lies wholly inside the closed hull, so one point of each obstacle
+    tells. A circle's centre and a polygon's first vertex serve; of an occupancy grid, the centres of
+    its boundary cells (occupied cells with a free 4-neighbour): each connected occupied region has
+    one, and every cell of a region inside the closed hull has its centre strictly inside it.
+    """
     out = np.zeros(len(hulls), dtype=bool)
     lo, hi = hulls.min(axis=1), hulls.max(axis=1)
     marks = [c[:2] for c in world.circles] + [v for poly in world.polygons for v in np.asarray(poly.vertices)[:1]]
+    s_idx, p_idx = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    pts = np.asarray(marks, dtype=float).reshape(-1, 2)
+    if len(pts):
+        inbox = np.all((pts[None, :, :] >= lo[:, None, :]) & (pts[None, :, :] <= hi[:, None, :]), axis=-1)
+        s_idx, p_idx = np.nonzero(inbox)
+    hs, hp = [s_idx], [pts[p_idx]]
     for g in world.grids:
-        marks.extend(_grid_marks(g, lo, hi))
-    if not marks:
-        return out
-    pts = np.asarray(marks, dtype=float)
-    inbox = np.all((pts[None, :, :] >= lo[:, None, :]) & (pts[None, :, :] <= hi[:, None, :]), axis=-1)
-    s_idx, p_idx = np.nonzero(inbox)
-    if len(s_idx):
-        inside = points_inside_hulls(hulls[s_idx], pts[p_idx])
-        out[s_idx[inside]] = True
+        gs, gp = _grid_marks(g, hulls)
+        hs.append(gs)
+        hp.append(gp)
+    s_all, p_all = np.concatenate(hs), np.concatenate(hp)
+    if len(s_all):
+        inside = points_inside_hulls(hulls[s_all], p_all)
+        out[s_all[inside]] = True
     return out
 
 
-def _grid_marks(grid, lo: np.ndarray, hi: np.ndarray) -> list:
-    """Centres of the occupied cells inside the union of the hulls' boxes (an occupied square
-    inside a hull that no hull edge reaches contains its centre strictly inside the hull)."""
-    x0, y0 = np.min(lo, axis=0)
-    x1, y1 = np.max(hi, axis=0)
-    rows, cols = grid.cell_index(np.array([[x0, y0], [x1, y1]]))
-    r0, r1 = sorted((int(rows[0]), int(rows[1])))
-    c0, c1 = sorted((int(cols[0]), int(cols[1])))
-    nr, nc = grid.shape
-    r0, c0 = max(r0, 0), max(c0, 0)
-    r1, c1 = min(r1, nr - 1), min(c1, nc - 1)
-    if r1 < r0 or c1 < c0 or (r1 - r0 + 1) * (c1 - c0 + 1) > 250_000:
-        return []
-    occ = np.asarray(grid.occupied)[r0 : r1 + 1, c0 : c1 + 1]
-    rr, cc = np.nonzero(occ)
-    return list(grid.cell_centers(rr + r0, cc + c0))
+def _grid_marks(grid, hulls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(hull index, boundary-cell centre)`` pairs: the grid's boundary cells within each hull's
+    circumscribing disk (a KD-tree ball query, so the cost follows the cells near the hulls)."""
+    tree = grid._occ_tree
+    if tree is None or not len(hulls):
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
+    centre = 0.5 * (hulls.min(axis=1) + hulls.max(axis=1))
+    radius = np.sqrt(np.max(np.sum((hulls - centre[:, None, :]) ** 2, axis=-1), axis=1))
+    lists = tree.query_ball_point(centre, radius * (1.0 + 1e-12) + 1e-300, return_sorted=False)
+    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+    if not counts.sum():
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
+    cells = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
+    return np.repeat(np.arange(len(hulls)), counts), grid._occ_boundary[cells]
 
 
 def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None) -> np.ndarray:
@@ -160,7 +169,9 @@ def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth:
         if not len(bad):
             pieces, dist = np.concatenate(proved_pieces), np.concatenate(proved_d)
             lower, extra = _tighten(world, pieces, dist, tighten)
-            return HullProof(True, False, lower, True, n + extra)
+            # a child's hull lies inside its parent's, so its distance can only be larger: a smaller
+            # one means a parent's distance was wrong, and nothing is claimed
+            return HullProof(bool(lower >= clearance - tol), False, lower, True, n + extra)
         # end points of a piece are points of the curve: a violation there is a refutation
         ends = bad[:, [0, -1]].reshape(-1, 2)
         end_clear = world.clearance(ends) if world.obstacles else np.full(len(ends), np.inf)

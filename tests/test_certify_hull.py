@@ -461,3 +461,19 @@ def test_contact_tolerance_scales_with_the_world():
     # far from the origin: the coordinates' magnitude sets the rounding
     w = World((1e6, 1e6, 1e6 + 3.0, 1e6 + 4.0), ())
     assert contact_tolerance(w) >= 1e-12 * 1e6
+
+
+def test_an_island_inside_a_wide_hull_is_seen_on_a_large_grid():
+    # a 1000 x 1000 grid with a small occupied island that a quadratic piece runs through, while its
+    # hull's edges pass 13 m or more from it: only the inside test can see the island, however many
+    # cells the hull covers (360 000 here)
+    occ = np.zeros((1000, 1000), dtype=bool)
+    occ[798:802, 498:502] = True  # cells around (50, 80) at 0.1 m
+    world = World((0.0, 0.0, 100.0, 120.0), (OccupancyGrid(occ, 0.1, (0.0, 0.0)),))
+    piece = np.array([[[20.0, 50.0], [50.0, 110.0], [80.0, 50.0]]])  # passes (50, 80) at t = 1/2
+    proof = prove_hull(piece, world, 0.0)
+    assert not proof.proved and proof.refuted
+    # the same piece beside an island outside its hull is proved
+    far = np.zeros((1000, 1000), dtype=bool)
+    far[100:104, 100:104] = True
+    assert prove_hull(piece, World(world.bounds, (OccupancyGrid(far, 0.1, (0.0, 0.0)),)), 0.0).proved
