@@ -216,6 +216,8 @@ Obstacle = Union[Circle, Polygon, OccupancyGrid]
 _BLOCK = 1 << 16
 #: segments whose contact-or-depth test runs at once (each samples 33 points of up to 3 E + 1 pieces)
 _DEPTH_BLOCK = 64
+#: fewest circles for which :meth:`World.segment_clearance` screens them with the KD-tree
+_CIRCLE_TREE_MIN = 64
 
 
 @dataclass(frozen=True)
@@ -385,9 +387,7 @@ class World:
         shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
         out = np.full(shape, np.inf)
         if len(self.circles):
-            c = self.circles
-            d = point_segment_distance(c[:, :2], a[..., None, :], b[..., None, :]) - c[:, 2]
-            out = np.minimum(out, d.min(axis=-1))
+            out = np.minimum(out, self._circle_segment_min(a, b, shape))
         if not (self.polygons or self.grids):
             return out
         a2 = np.broadcast_to(a, shape + (2,)).reshape(-1, 2)
@@ -406,6 +406,34 @@ class World:
             if len(near):
                 flat[near] = np.minimum(flat[near], g.segment_distance(a2[near], b2[near]))
         return flat.reshape(shape)
+
+    def _circle_segment_min(self, a: np.ndarray, b: np.ndarray, shape: tuple) -> np.ndarray:
+        """Exact minimum over the circles of ``|centre - segment| - r``, shape ``shape``.
+
+        Up to :data:`_CIRCLE_TREE_MIN` circles every pair is measured. Beyond, the circle nearest a
+        segment's midpoint ``m`` gives an upper bound ``u`` of the minimum, and a circle attaining it
+        has ``|centre - m| <= u + r_max + h`` (``h`` the half-length): only the circles of that ball
+        (:attr:`circle_tree`) are measured, with the same pairwise arithmetic, so the minimum is the
+        same number.
+        """
+        c = self.circles
+        if len(c) < _CIRCLE_TREE_MIN:
+            return (point_segment_distance(c[:, :2], a[..., None, :], b[..., None, :]) - c[:, 2]).min(axis=-1)
+        a2 = np.broadcast_to(a, shape + (2,)).reshape(-1, 2)
+        b2 = np.broadcast_to(b, shape + (2,)).reshape(-1, 2)
+        mid = 0.5 * (a2 + b2)
+        half = 0.5 * np.hypot(*(b2 - a2).T)
+        _, near = self.circle_tree.query(mid)
+        out = point_segment_distance(c[near, :2], a2, b2) - c[near, 2]
+        radius = (out + float(c[:, 2].max()) + half) * (1.0 + 1e-9) + 1e-12 * self.size
+        lists = self.circle_tree.query_ball_point(mid, radius, return_sorted=False)
+        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+        if counts.sum():
+            own = np.repeat(np.arange(len(mid)), counts)
+            idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
+            d = point_segment_distance(c[idx, :2], a2[own], b2[own]) - c[idx, 2]
+            np.minimum.at(out, own, d)
+        return out.reshape(shape)
 
     def _polygon_segment_min(self, a: np.ndarray, b: np.ndarray, out: np.ndarray, floor: float | None = None) -> None:
         """``out = min(out, distance to the nearest polygon)`` for segments ``[a, b]`` ``(n, 2)``, in

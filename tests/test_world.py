@@ -480,3 +480,20 @@ def test_segment_clearance_floor_keeps_values_above_it_exact():
         # below the floor a value is only known to be below it (with a positive floor, a segment that
         # meets or enters a polygon gets 0)
         assert np.all(got[~above] < floor)
+
+
+def test_segment_clearance_screens_many_circles_to_the_same_minimum():
+    # beyond 64 circles the KD-tree screen measures only the circles that can be nearest: the
+    # minimum must be the very number every pair gives, for short, long and zero-length segments
+    from hybridplan.datasets.builtin import random_scenario
+    from hybridplan.world import point_segment_distance
+
+    w = random_scenario(400, seed=5, clearance=0.3).world
+    c = w.circles
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0.0, 100.0, size=(2000, 2))
+    b = a + rng.normal(size=(2000, 2)) * rng.choice([0.0, 0.05, 2.0, 40.0], size=(2000, 1))
+    every_pair = (point_segment_distance(c[:, :2], a[:, None, :], b[:, None, :]) - c[:, 2]).min(axis=-1)
+    assert np.array_equal(w.segment_clearance(a, b), every_pair)
+    assert np.array_equal(w.segment_clearance(a.reshape(40, 50, 2), b.reshape(40, 50, 2)),
+                          every_pair.reshape(40, 50))
