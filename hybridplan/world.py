@@ -167,28 +167,16 @@ class Polygon:
     def depth(self) -> float:
         """Largest distance from the boundary to an interior point (the inradius).
 
-        Used to normalise penetration in the seed cost, as a circle's radius is. Found by a grid
-        search over the bounding box followed by five finer grids (each 8 times smaller) about the
-        deepest point so far; exact to about 1e-6 of the polygon's size.
+        Used to normalise penetration in the seed cost, as a circle's radius is. The radius of the
+        maximum inscribed circle (``shapely.maximum_inscribed_circle``, GEOS), to 1e-9 of the
+        polygon's size.
         """
+        import shapely
+
         v = self._v
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        n = 33
-        best, best_sd = None, np.inf
-        half = 0.5 * (hi - lo)
-        centre = 0.5 * (lo + hi)
-        # a coarse grid over the box, then grids shrinking by 8 about the deepest point so far
-        for _ in range(6):
-            xs = np.linspace(centre[0] - half[0], centre[0] + half[0], n)
-            ys = np.linspace(centre[1] - half[1], centre[1] + half[1], n)
-            grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-            sd = self.signed_distance(grid)
-            k = int(np.argmin(sd))
-            if sd[k] < best_sd:
-                best, best_sd = grid[k], float(sd[k])
-            centre = best
-            half = half / 8.0
-        return float(max(-best_sd, 0.0))
+        size = float(np.max(np.ptp(v, axis=0)))
+        line = shapely.maximum_inscribed_circle(shapely.Polygon(v), tolerance=1e-9 * size)
+        return float(line.length)
 
     def is_simple(self) -> bool:
         """Whether no two non-adjacent edges meet and no adjacent edges overlap."""

@@ -1,5 +1,7 @@
 """World geometry against independent computations (brute force in numpy, matplotlib's Path)."""
 
+import math
+
 import numpy as np
 import pytest
 from matplotlib.path import Path
@@ -145,15 +147,22 @@ def test_polygon_signed_distance_shape():
 @pytest.mark.parametrize("side", [1.0, 2.0, 7.5])
 def test_square_depth_is_half_side(side):
     sq = Polygon(((0.0, 0.0), (side, 0.0), (side, side), (0.0, side)))
-    assert sq.depth == pytest.approx(side / 2, rel=1e-6)
+    assert sq.depth == pytest.approx(side / 2, rel=1e-8)
 
 
 def test_polygon_depth_known_inradius():
     # right triangle with legs 3 and 4: inradius (3 + 4 - 5) / 2 = 1
     tri = Polygon(((0.0, 0.0), (3.0, 0.0), (0.0, 4.0)))
-    assert tri.depth == pytest.approx(1.0, rel=1e-6)
+    assert tri.depth == pytest.approx(1.0, rel=1e-8)
     rect = Polygon(((0.0, 0.0), (4.0, 0.0), (4.0, 2.0), (0.0, 2.0)))
-    assert rect.depth == pytest.approx(1.0, rel=1e-6)
+    assert rect.depth == pytest.approx(1.0, rel=1e-8)
+    # an L of arms 1 wide and 4 long: the largest disk sits in the corner, touching both inner
+    # edges and the reflex vertex (1, 1): r = 2 - sqrt(2)
+    ell = Polygon(((0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (1.0, 1.0), (1.0, 4.0), (0.0, 4.0)))
+    assert ell.depth == pytest.approx(2.0 - math.sqrt(2.0), rel=1e-8)
+    # and it is no smaller than the depth of any point of a dense sample (an independent check)
+    xs = np.stack(np.meshgrid(np.linspace(0, 4, 401), np.linspace(0, 4, 401)), axis=-1).reshape(-1, 2)
+    assert ell.depth >= -ell.signed_distance(xs).min() - 1e-9
 
 
 def test_is_simple():

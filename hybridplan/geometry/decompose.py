@@ -1,6 +1,6 @@
 """Convex pieces of a simple polygon (exact union), for separating half-planes and the NLP.
 
-A convex polygon is its own single piece; a non-convex one is triangulated by ear clipping.
+A convex polygon is its own single piece; a non-convex one is triangulated by shapely (GEOS).
 Pieces are counter-clockwise ``(k, 2)`` vertex arrays.
 """
 
@@ -21,7 +21,11 @@ def _is_convex_ccw(v: np.ndarray) -> bool:
 
 
 def convex_pieces(polygon) -> list[np.ndarray]:
-    """Convex pieces whose union is ``polygon``: itself if convex, else an ear-clipping triangulation.
+    """Convex pieces whose union is ``polygon``: itself if convex, else a triangulation.
+
+    A non-convex polygon is cut into ``n - 2`` triangles by shapely's constrained Delaunay
+    triangulation (GEOS), on the polygon's own vertices, so the union is the polygon exactly;
+    triangles of zero area (collinear vertices) are left out.
 
     Returns
     -------
@@ -34,36 +38,14 @@ def convex_pieces(polygon) -> list[np.ndarray]:
         v = v[::-1]
     if _is_convex_ccw(v):
         return [v.copy()]
-    idx = list(range(len(v)))
-    tris: list[np.ndarray] = []
-    guard = 0
-    while len(idx) > 3 and guard < 10 * len(v) ** 2:
-        guard += 1
-        n = len(idx)
-        clipped = False
-        for k in range(n):
-            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % n]
-            a, b, c = v[i0], v[i1], v[i2]
-            if cross2(b - a, c - b) <= 0:  # reflex or flat vertex: not an ear
-                continue
-            others = [j for j in idx if j not in (i0, i1, i2)]
-            if others:
-                p = v[others]
-                # inside or on the closed triangle (barycentric signs)
-                d1, d2, d3 = cross2(b - a, p - a), cross2(c - b, p - b), cross2(a - c, p - c)
-                if np.any((d1 >= 0) & (d2 >= 0) & (d3 >= 0)):
-                    continue
-            tris.append(np.array([a, b, c]))
-            idx.pop(k)
-            clipped = True
-            break
-        if not clipped:  # numerically degenerate remainder: drop a flat vertex and go on
-            flat = [k for k in range(n) if abs(cross2(v[idx[k]] - v[idx[k - 1]], v[idx[(k + 1) % n]] - v[idx[k]])) < 1e-14]
-            if not flat:
-                break
-            idx.pop(flat[0])
-    if len(idx) == 3:
-        tris.append(v[idx])
-    return tris
+    import shapely
 
-
+    scale = float(np.max(np.abs(v))) or 1.0
+    pieces = []
+    for tri in shapely.constrained_delaunay_triangles(shapely.Polygon(v)).geoms:
+        t = np.asarray(tri.exterior.coords, dtype=float)[:3]
+        area = 0.5 * float(cross2(t[1] - t[0], t[2] - t[0]))
+        if abs(area) <= 1e-14 * scale * scale:
+            continue
+        pieces.append(t if area > 0 else t[::-1].copy())
+    return pieces
