@@ -124,9 +124,10 @@ def _resolved_options(method: str, options: str) -> dict:
     """The method's full options (defaults filled in) for a row's ``options`` JSON."""
     given = json.loads(options) if options else {}
     try:
-        from ..methods.registry import coerce_options, get_method
+        from ..methods.registry import get_method
+        from ..options import coerce
 
-        opts = coerce_options(get_method(method).options_type, given or None)
+        opts = coerce(get_method(method).options_type, given or None)
         return dataclasses.asdict(opts)
     except Exception:  # invalid options (their runs are error rows): report what was given
         return given

@@ -36,7 +36,8 @@ from ..search.lattice import grid_search
 from .hybrid_nlp import _UNREACHABLE, global_search, run_nlp_hybrid
 from .swarm import outcome_result, outcome_uncertified
 from .hybrid_options import HybridOptions
-from .registry import coerce_options, register_method
+from ..options import coerce
+from .registry import register_method
 from ..result import PlanResult, Status
 from ..scenario import Scenario
 from ..search.corridor_refine import corridor_refine
@@ -277,7 +278,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
     exact optimum, or nothing else is certified); otherwise its stage is uncertified (never
     feasible) and the metric ``pso_feasible`` is ``None``.
     """
-    options = coerce_options(HybridOptions, options)
+    options = coerce(HybridOptions, options)
     deadline, s = global_search(scenario, options, seed, time_limit, callback)
     pso = _PSOStage(scenario, options, seed, s)
     timings: dict[str, float] = {"pso": s.seconds, "certify": 0.0}

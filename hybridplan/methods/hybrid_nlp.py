@@ -20,7 +20,7 @@ import numpy as np
 from ..certified_result import certified_result
 from .swarm import outcome_result, search
 from .hybrid_options import PSO_TIME_SHARE, HybridOptions
-from .registry import coerce_options
+from ..options import coerce
 from ..result import PlanResult, Status
 from ..scenario import Scenario
 from ..search.homotopy import distinct_candidates
@@ -177,7 +177,7 @@ def run_nlp_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, tim
     PlanResult
         ``stages["pso"]`` and ``stages["refine"]`` hold the stages' own results.
     """
-    options = coerce_options(HybridOptions, options)
+    options = coerce(HybridOptions, options)
     deadline, s, pso_res = global_stage(scenario, options, seed, time_limit, callback)
     cands = distinct_candidates(s, scenario, options.multistart)
     graph_path, t_graph, verdict = None, 0.0, None

@@ -25,7 +25,8 @@ from ..certified_result import certified_result
 from ..curves import BSplineCurve
 from .hybrid_nlp import _oracle_verdict, _refine_result, run_nlp_hybrid
 from .hybrid_options import PSO_TIME_SHARE, GraphRefineOptions, HybridOptions, RefineMethodOptions
-from .registry import coerce_options, register_method
+from ..options import coerce
+from .registry import register_method
 from ..result import PlanResult, Status
 from ..scenario import Scenario
 from ..search.homotopy import distinct_candidates, homotopy_signature
@@ -60,7 +61,7 @@ def run_refine(scenario: Scenario, options: RefineMethodOptions, *, seed=None, t
     callback : None
         Unused.
     """
-    options = coerce_options(RefineMethodOptions, options)
+    options = coerce(RefineMethodOptions, options)
     deadline = None if time_limit is None else time.perf_counter() + time_limit
     if options.initial_control_points is None:
         initial: Any = np.array([scenario.start, scenario.goal], dtype=float)
@@ -93,7 +94,7 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
         Unused.
     time_limit : float, optional
     """
-    options = coerce_options(GraphRefineOptions, options)
+    options = coerce(GraphRefineOptions, options)
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     try:

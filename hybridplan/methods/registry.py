@@ -19,10 +19,10 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..errors import UnknownMethodError
-from ..options import coerce, describe
+from ..options import describe
 
 __all__ = ["Method", "METHODS", "register_method", "get_method", "method_names", "options_type",
-           "coerce_options", "show_options"]
+           "show_options"]
 
 _OMPL = "hybridplan.methods.ompl"
 
@@ -128,8 +128,6 @@ def options_type(name: str) -> type:
     return get_method(name).options_type
 
 
-#: ``coerce_options(options_type, value, field=None)``: the one coercion of :mod:`hybridplan.options`
-coerce_options = coerce
 
 
 def _method_text(name: str) -> str:

@@ -253,27 +253,15 @@ class SeedCost:
         if not polys:
             return
         cl = self.clearance
-        n_e = max(len(p.vertices) for p in polys)
-        # fields: ax, ay, abx, aby, safe |ab|^2, by for the crossing test, safe dy of the crossing test
-        table = np.empty((len(polys), 7, n_e))
-        for k, p in enumerate(polys):
-            a, b = p._edges
-            e = len(a)
-            ab = b - a
-            den = ab[:, 0] * ab[:, 0] + ab[:, 1] * ab[:, 1]
-            dy = np.where(b[:, 1] != a[:, 1], b[:, 1] - a[:, 1], 1.0)
-            # padding repeats edge 0 for the distance (the minimum is unchanged) and is horizontal
-            # for the crossing test (it never straddles a sample's row)
-            rows = np.concatenate([np.arange(e), np.zeros(n_e - e, dtype=int)])
-            table[k, 0], table[k, 1] = a[rows, 0], a[rows, 1]
-            table[k, 2], table[k, 3] = ab[rows, 0], ab[rows, 1]
-            table[k, 4] = np.where(den > 0, den, 1.0)[rows]
-            table[k, 5] = np.concatenate([b[:, 1], np.full(n_e - e, a[0, 1])])
-            table[k, 6] = np.concatenate([dy, np.ones(n_e - e)])
-        self.poly_table = np.ascontiguousarray(table.transpose(1, 2, 0))    # (7, n_edges, n_polygons)
-        boxes = self.world.polygon_boxes
-        self.poly_lo = np.array([lo for lo, _ in boxes]).T - cl      # (2, n_polygons)
-        self.poly_hi = np.array([hi for _, hi in boxes]).T + cl
+        tab = self.world.polygon_table
+        # fields: ax, ay, abx, aby, safe |ab|^2, by and safe dy for the crossing test; padded edges
+        # (repeats of edge 0, unchanged minimum) are made horizontal for the crossing test (by = ay),
+        # so they never straddle a sample's row
+        table = np.stack([tab.ax, tab.ay, tab.abx, tab.aby, tab.den, np.where(tab.real, tab.by, tab.ay),
+                          np.where(tab.real, tab.dy, 1.0)])                  # (7, n_polygons, n_edges)
+        self.poly_table = np.ascontiguousarray(table.transpose(0, 2, 1))    # (7, n_edges, n_polygons)
+        self.poly_lo = tab.lo.T - cl                                         # (2, n_polygons)
+        self.poly_hi = tab.hi.T + cl
         self.poly_depth = np.array([p.depth for p in polys]) + cl
 
     def _polygons(self, xy: np.ndarray, balls) -> np.ndarray:

@@ -65,7 +65,7 @@ class _Lazy:
 
     def __init__(self, prob, S, G):
         self.prob, self.S, self.G = prob, S, G
-        C, R, m = prob.C, prob.R, prob.m
+        m = prob.m
         self.m = m
         self.ids = np.arange(m)
         # segment keys: bitangents (lo * m + hi) * 4 + type, then the goal's tangents, the start's
