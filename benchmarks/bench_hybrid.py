@@ -45,7 +45,7 @@ def run(repeats: int, details: bool) -> str:
                 "group": group, "name": scen.name, "time": res.timings["total"],
                 "pso": res.timings.get("pso", 0.0), "graph": res.timings.get("graph", 0.0),
                 "corridor": res.timings.get("corridor", 0.0), "certify": res.timings.get("certify", 0.0),
-                "gap": gap, "feasible": res.feasible, "pso_feasible": res.stages["pso"].feasible,
+                "gap": gap, "feasible": res.feasible, "pso_feasible": res.stages["pso"].feasible if "pso" in res.stages else None,
                 "iters": res.metrics.get("qp_iterations") or 0, "route": res.metrics.get("route"),
                 "n_ctrl": res.metrics.get("n_control_points"), "message": res.message,
             })
@@ -67,6 +67,11 @@ def run(repeats: int, details: bool) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     groups = ["built-ins", "random 10-40", "300 circles", "all"]
+
+    def pso_share(sel):
+        ran = [r["pso_feasible"] for r in sel if r["pso_feasible"] is not None]
+        return f"{100 * np.mean(ran):.0f} % of {len(ran)} run" if ran else "not run"
+
     for g in groups:
         sel = [r for r in rows if g == "all" or r["group"] == g]
         gaps = [r["gap"] for r in sel if r["gap"] is not None]
@@ -76,7 +81,7 @@ def run(repeats: int, details: bool) -> str:
             f"| {g} | {len(sel)} | {med('time')} | {med('pso')} / {med('graph')} / {med('corridor')} / {med('certify')} "
             f"| {gap_txt} "
             f"| {100 * np.mean([r['feasible'] for r in sel]):.0f} % "
-            f"| {100 * np.mean([r['pso_feasible'] for r in sel]):.0f} % "
+            f"| {pso_share(sel)} "
             f"| {statistics.median(r['iters'] for r in sel):.0f} |"
         )
     worst = max((r for r in rows if r["gap"] is not None), key=lambda r: r["gap"], default=None)

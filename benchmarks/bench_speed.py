@@ -115,16 +115,18 @@ def _repeat(fn, repeats, budget):
 class Family:
     """One row of the default-method table: plans over worlds x seeds x repeats."""
 
-    def __init__(self, label, target):
-        self.label, self.target = label, target
+    def __init__(self, label, target, options=None):
+        self.label, self.target, self.options = label, target, options
         self.times, self.gaps, self.pso, self.feasible, self.runs, self.worlds = [], [], [], 0, 0, set()
+        self.pso_ran = 0  # plans whose PSO stage ran (by default only where it can change the plan)
         self.results = {}  # (world, seed) -> median gap of the default method
 
     def run(self, world, make, seeds, repeats, budget):
         for k in seeds:
-            results = _repeat(lambda: _plan_fresh(make, k), repeats, budget)
+            results = _repeat(lambda: _plan_fresh(make, k, options=self.options), repeats, budget)
             self.times.append(_median([r.timings["total"] for r in results]))
             self.pso.append(_median([r.timings.get("pso") for r in results]))
+            self.pso_ran += sum("pso" in r.timings for r in results)
             gap = results[0].metrics.get("gap_pct")  # seeded: every repeat gives the same path
             self.gaps.append(gap)
             self.results[(world, k)] = gap
@@ -135,7 +137,8 @@ class Family:
     def row(self):
         n = len(self.times)
         return [self.label, len(self.worlds), n, self.runs, _vs(_median(self.times), self.target),
-                _gap(_median(self.gaps)), f"{self.feasible}/{n}", _ms(_median(self.pso))]
+                _gap(_median(self.gaps)), f"{self.feasible}/{n}", f"{self.pso_ran}/{self.runs}",
+                _ms(_median(self.pso))]
 
 
 # --------------------------------------------------------------------------------------------
@@ -172,8 +175,22 @@ def default_method(args):
     rows = [f.row() for f in (small, mixed, mid, dense, d1000) if f.times]
     print("## Default method (`hp.plan(sc, seed=k)`), warm\n")
     print(_table(["family", "worlds", "world x seed", "plans run", "median plan time", "median gap", "certified",
-                  "median PSO stage"], rows))
+                  "PSO ran", "median PSO stage (where it ran)"], rows))
     print()
+    # the same small worlds with the PSO run first on every plan, as the seed method does
+    always = Family("<= 20 obstacles, `global_search=\"always\"`", TARGET["<= 20"], {"global_search": "always"})
+    for name in hp.builtin_names():
+        always.run(name, lambda name=name: hp.load_builtin(name), seeds, args.repeats, args.budget)
+    for fam in SMALL_FAMILIES:
+        for w in range(args.worlds):
+            make = lambda fam=fam, w=w: family_scenario(fam, w)  # noqa: E731
+            if len(make().world.obstacles) <= 20:
+                always.run(f"{fam}-{w}", make, seeds, args.repeats, args.budget)
+    print("### The same, with the PSO stage run on every plan\n")
+    print(_table(["family", "worlds", "world x seed", "plans run", "median plan time", "median gap", "certified",
+                  "PSO ran", "median PSO stage"], [always.row()]))
+    print()
+    fams["always"] = always
     return fams
 
 
@@ -276,9 +293,10 @@ def pso_stage(args, fams):
             rs = _repeat(lambda: hp.plan(name, "pso", seed=k, optimality_gap=False), args.repeats, args.budget)
             t.append(_median([r.timings["pso"] for r in rs]))
         rows.append([f"`pso` (seed settings: 50 particles, 100 iterations) on {name}", _vs(_median(t), TARGET["pso"])])
-    for key in ("small", "mid", "dense", "d1000"):
+    for key in ("always", "small", "mid", "dense", "d1000"):
         f = fams[key]
-        rows.append([f"default method's PSO stage, {f.label}", _vs(_median(f.pso), TARGET["pso"])])
+        rows.append([f"default method's PSO stage, {f.label} (ran in {f.pso_ran} of {f.runs} plans)",
+                     _vs(_median(f.pso), TARGET["pso"])])
     print("## The PSO stage alone (`result.timings[\"pso\"]`)\n")
     print(_table(["what", "median PSO time"], rows))
     print()

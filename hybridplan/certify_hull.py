@@ -187,11 +187,25 @@ def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth:
 
 
 def _tighten(world: World, pieces: np.ndarray, dist: np.ndarray, rounds: int, width: int = 8) -> tuple[float, int]:
-    """A tighter lower bound: the pieces nearest an obstacle are split ``rounds`` times (a child's
-    hull lies inside its parent's, so the bound only grows). Returns ``(bound, hulls tested)``."""
+    """A tighter lower bound: the ``width`` pieces nearest an obstacle are split ``rounds`` times in
+    all, in two batches (first into ``2 ** ceil(rounds / 2)`` each, then the nearest again; every
+    batch tested in one call, since a call's overhead outweighs its size here). A child's hull lies
+    inside its parent's, so the bound only grows. Returns ``(bound, hulls tested)``."""
     n = 0
-    if not np.isfinite(dist).any():
-        return float(dist.min(initial=np.inf)), n
+    for depth in (rounds - rounds // 2, rounds // 2):
+        if not depth or not np.isfinite(dist).any():
+            continue
+        near = np.argsort(dist, kind="stable")[:width]
+        kids = pieces[near]
+        for _ in range(depth):
+            left, right = _split(kids)
+            kids = np.concatenate([left, right])
+        keep = np.ones(len(pieces), dtype=bool)
+        keep[near] = False
+        pieces = np.concatenate([pieces[keep], kids])
+        dist = np.concatenate([dist[keep], _hull_distances(world, kids)])
+        n += len(kids)
+    return float(dist.min(initial=np.inf)), n
     for _ in range(rounds):
         near = np.argsort(dist, kind="stable")[:width]
         left, right = _split(pieces[near])

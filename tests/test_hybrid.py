@@ -16,16 +16,17 @@ from hybridplan.errors import OptionsError
 from hybridplan.planner import plan
 from hybridplan.result import Status
 from hybridplan.scenario import Scenario
-from hybridplan.world import Circle, World
+from hybridplan.world import Circle, Polygon, World
 
 BUILTINS = ["yarpiz", "seed-env1", "seed-env2", "seed-env3"]
-TIMINGS = ("pso", "graph", "corridor", "certify", "total")
+TIMINGS = ("graph", "corridor", "certify", "total")
 METRICS = ("ipopt_iterations", "qp_iterations", "n_control_points", "route", "corridor_status")
+ALWAYS = {"global_search": "always"}
 
 
 @pytest.mark.parametrize("name", BUILTINS)
 def test_hybrid_builtin_certified_and_not_longer_than_pso(name):
-    res = plan(name, "hybrid", seed=1)
+    res = plan(name, "hybrid", seed=1, options=ALWAYS)
     assert res.feasible and res.status == Status.SOLVED, res.message
     cert = certify_curve(res.curve, load_builtin(name).world)
     assert cert.feasible and cert.proof == "convex hull"  # feasible by construction
@@ -33,17 +34,46 @@ def test_hybrid_builtin_certified_and_not_longer_than_pso(name):
     assert pso.method == "pso" and res.stages["refine"].method == "corridor"
     if pso.feasible:
         assert res.length <= pso.length + 1e-9
-    for k in TIMINGS:
+    for k in TIMINGS + ("pso",):
         assert k in res.timings
     for k in METRICS:
         assert k in res.metrics
     assert res.metrics["gap_pct"] < 0.3
 
 
+@pytest.mark.parametrize("name", BUILTINS)
+def test_global_search_skipped_where_the_exact_route_settles_the_plan(name):
+    """By default the PSO runs only where it can change the plan: on these worlds the refined exact
+    route wins whether it runs or not, so skipping it gives the same curve, independent of the seed."""
+    lazy = plan(name, "hybrid", seed=1)
+    always = plan(name, "hybrid", seed=1, options=ALWAYS)
+    assert lazy.feasible and "pso" not in lazy.stages and "pso" not in lazy.timings
+    assert lazy.metrics["pso_length"] is None and lazy.metrics["route"] == "exact"
+    assert "PSO not needed" in lazy.message
+    np.testing.assert_array_equal(lazy.curve.control_points, always.curve.control_points)
+    np.testing.assert_array_equal(plan(name, "hybrid", seed=5).curve.control_points, lazy.curve.control_points)
+    for k in TIMINGS:
+        assert k in lazy.timings
+
+
+def test_global_search_runs_where_it_can_change_the_plan():
+    """With a curvature bound the PSO's class is tried too, so the search runs."""
+    res = plan(load_builtin("seed-env1").replace(max_curvature=2.0), "hybrid", seed=0)
+    assert "pso" in res.stages and "pso" in res.timings and res.metrics["pso_length"] is not None
+
+
+def test_unreachable_needs_no_global_search():
+    wall = Polygon(((4.0, -1.0), (6.0, -1.0), (6.0, 11.0), (4.0, 11.0)))
+    walled = Scenario(name="walled", world=World(bounds=(0, 0, 10, 10), obstacles=(wall,)), start=(1, 5), goal=(9, 5))
+    res = plan(walled, "hybrid", seed=0)
+    assert res.status == Status.INFEASIBLE and not res.feasible, res.message
+    assert "unreachable" in res.message and "pso" not in res.stages
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_hybrid_random_world(seed):
     scen = random_scenario(25, seed=seed, radius_range=(2.0, 5.0))
-    res = plan(scen, "hybrid", seed=seed)
+    res = plan(scen, "hybrid", seed=seed, options=ALWAYS)
     assert res.feasible, res.message
     if res.stages["pso"].feasible:
         assert res.length <= res.stages["pso"].length + 1e-9

@@ -1,7 +1,8 @@
 """Method ``hybrid`` (the default): global search, candidate routes, corridor refinement, one certificate.
 
 1. **Global search.** The seed method's PSO over B-spline control points
-   (:func:`hybridplan.methods.swarm.search`), as published.
+   (:func:`hybridplan.methods.swarm.search`), as published; by default run only where it can change
+   the plan (not when the exact route's refinement settles it: option ``global_search``).
 2. **Routes.** Free polylines from start to goal, each a homotopy class: the exact tangent-graph
    route (:mod:`hybridplan.search.oracle`, which also proves a walled-off goal unreachable), and the
    PSO's own route when its curve is certified and it goes round the obstacles another way
@@ -33,9 +34,9 @@ import numpy as np
 
 from ..certified_result import certified_result
 from ..search.lattice import grid_search
-from .hybrid_nlp import _UNREACHABLE, global_search, run_nlp_hybrid
-from .swarm import outcome_result, outcome_uncertified
-from .hybrid_options import HybridOptions
+from .hybrid_nlp import _UNREACHABLE, run_nlp_hybrid
+from .swarm import outcome_result, outcome_uncertified, search
+from .hybrid_options import PSO_TIME_SHARE, HybridOptions
 from ..options import coerce
 from .registry import register_method
 from ..result import PlanResult, Status
@@ -120,39 +121,85 @@ def _dubins_routes(scenario: Scenario, rho: float, most: int = 3):
 
 
 class _PSOStage:
-    """The global search's result, certified only once something needs to know whether it is feasible.
+    """The global search, run when something first needs it, its result certified only once something
+    needs to know whether it is feasible.
 
-    The default method mostly returns a refined exact route, shorter than the PSO's curve; its
+    With ``global_search="always"`` the search runs at once; with ``"when_needed"`` on first use of
+    :attr:`result`, :attr:`curve` or :attr:`length` (a plan that the exact route settles never runs
+    it). The default method mostly returns a refined exact route, shorter than the PSO's curve; its
     certificate is then never looked at, and ``stage()`` is the uncertified result
     (:func:`~hybridplan.methods.swarm.outcome_uncertified`: never feasible, the message says so).
     """
 
-    def __init__(self, scenario: Scenario, options: HybridOptions, seed: int, s):
-        self.scenario, self.options, self.seed, self.search = scenario, options, seed, s
-        self.curve = s.family.curve(s.best_points)
-        self.length = float(self.curve.length)
+    def __init__(self, scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None,
+                 callback, deadline: float | None):
+        self.scenario, self.options, self.seed = scenario, options, seed
+        self._time_limit, self._callback, self._deadline = time_limit, callback, deadline
+        self.search = None
         self._result: PlanResult | None = None
+        if options.global_search == "always":
+            self._run()
+
+    def _run(self):
+        limit = self._time_limit
+        if limit is not None:
+            # run late, the PSO still gets at most its share, and never more than what is left
+            limit = max(min(PSO_TIME_SHARE * limit, self._deadline - time.perf_counter()), 1e-3)
+        s = search(self.scenario, self.options.pso, seed=self.seed, time_limit=limit, callback=self._callback)
+        self.search = s
+        self._curve = s.family.curve(s.best_points)
+        self._length = float(self._curve.length)
+
+    @property
+    def ran(self) -> bool:
+        return self.search is not None
+
+    @property
+    def curve(self):
+        if self.search is None:
+            self._run()
+        return self._curve
+
+    @property
+    def length(self) -> float:
+        if self.search is None:
+            self._run()
+        return self._length
 
     @property
     def result(self) -> PlanResult:
-        """The certified result (certified on first use)."""
+        """The certified result (the search run and certified on first use)."""
         if self._result is None:
+            if self.search is None:
+                self._run()
             self._result = outcome_result(self.scenario, "pso", self.options.pso, self.seed, self.search)
         return self._result
 
-    def stage(self) -> PlanResult:
-        """``stages["pso"]``: the certified result if it was needed, else the uncertified one."""
+    def stages(self) -> dict[str, PlanResult]:
+        """``{"pso": ...}``: the certified result if it was needed, else the uncertified one; empty
+        when the search never ran."""
         if self._result is not None:
-            return self._result
-        return outcome_uncertified(self.scenario, "pso", self.options.pso, self.seed, self.search)
+            return {"pso": self._result}
+        if self.search is None:
+            return {}
+        return {"pso": outcome_uncertified(self.scenario, "pso", self.options.pso, self.seed, self.search)}
+
+    @property
+    def seconds(self) -> float:
+        return self.search.seconds if self.search is not None else 0.0
 
     @property
     def certify_seconds(self) -> float:
         return self._result.timings.get("certify", 0.0) if self._result is not None else 0.0
 
+    def history(self) -> dict[str, list]:
+        return {"best_cost": list(self.search.history.get("best_cost", [])) if self.search is not None else []}
+
     def metrics(self) -> dict[str, Any]:
-        """``pso_length``, and ``pso_feasible`` (``None`` when the certificate was not needed)."""
-        return {"pso_length": self.length, "pso_feasible": None if self._result is None else self._result.feasible}
+        """``pso_length`` (``None`` when the search never ran), and ``pso_feasible`` (``None`` when
+        the certificate was not needed)."""
+        return {"pso_length": self._length if self.search is not None else None,
+                "pso_feasible": None if self._result is None else self._result.feasible}
 
 
 def _pso_route(scenario: Scenario, pso: _PSOStage, exact: np.ndarray | None) -> np.ndarray | None:
@@ -217,7 +264,7 @@ def _routes(scenario: Scenario, pso: _PSOStage):
         if gi.solved:
             routes.append(("lattice", legs(np.asarray(gi.path))))
     later = (lambda: _pso_route(scenario, pso, exact)) if inner is scenario else None
-    if later is not None and not routes:
+    if later is not None and not routes and verdict != "unreachable":
         route, later = later(), None
         if route is not None:
             routes.append(("pso", route))
@@ -270,35 +317,47 @@ def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOption
 def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
                callback=None) -> PlanResult:
     """Run method ``hybrid`` (see the module docstring) with the PSO seeded by ``seed`` (everything
-    after it is deterministic). Of a ``time_limit`` (seconds) the PSO may use 60 %; later stages start
-    no new iteration after it. ``callback(iteration, best_cost)`` follows the PSO.
-    ``stages["pso"]`` of the result holds the global search's own result and ``stages["refine"]``
+    after it is deterministic). The PSO runs only where it can change the plan unless
+    ``options.global_search == "always"`` (see :class:`~hybridplan.methods.hybrid_options.HybridOptions`).
+    Of a ``time_limit`` (seconds) the PSO may use 60 %, and no more than is left; later stages start
+    no new iteration after it. ``callback(iteration, best_cost)`` follows the PSO (never called when
+    it does not run).
+    ``stages["pso"]`` of the result holds the global search's own result (when it ran) and ``stages["refine"]``
     the winning refinement's. The PSO's curve is certified only where the plan depends on it (its
     route is tried, or it is shorter than every certified refinement but not shorter than the
     exact optimum, or nothing else is certified); otherwise its stage is uncertified (never
     feasible) and the metric ``pso_feasible`` is ``None``.
     """
     options = coerce(HybridOptions, options)
-    deadline, s = global_search(scenario, options, seed, time_limit, callback)
-    pso = _PSOStage(scenario, options, seed, s)
-    timings: dict[str, float] = {"pso": s.seconds, "certify": 0.0}
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    pso = _PSOStage(scenario, options, seed, time_limit, callback, deadline)
+    timings: dict[str, float] = {"certify": 0.0}
     t1 = time.perf_counter()
+
+    def pso_seconds():
+        # the search's own time and certificate, wherever they were spent
+        return pso.seconds + pso.certify_seconds
 
     def common():
         # the PSO's certificate is added to the plan's wherever it was needed
         timings["certify"] = certify_candidates + pso.certify_seconds
-        return dict(seed=seed, options=options, stages={"pso": pso.stage()})
+        if pso.ran:
+            timings["pso"] = pso.seconds
+        return dict(seed=seed, options=options, stages=pso.stages())
 
     certify_candidates = 0.0
+    before = pso_seconds()
     routes, verdict, why_unreachable, orc, hold, why_not, later = _routes(scenario, pso)
-    timings["graph"] = time.perf_counter() - t1 - pso.certify_seconds
+    timings["graph"] = time.perf_counter() - t1 - (pso_seconds() - before)
     if verdict == "unreachable" or why_not:
+        # a proof needs no path: the PSO's (colliding) curve is shown only when it ran anyway
         c = common()
-        return certified_result(scenario, "hybrid", curve=pso.curve,
+        return certified_result(scenario, "hybrid", curve=pso.curve if pso.ran else None,
                                 status=Status.INFEASIBLE if verdict == "unreachable" else Status.FAILED,
                                 message=why_unreachable if verdict == "unreachable" else why_not,
                                 timings=timings, metrics={**pso.metrics(), "route": None},
-                                history={"best_cost": s.history.get("best_cost", [])}, **c)
+                                history=pso.history(), **c)
 
     candidates: list[PlanResult] = []
     queue, names = list(routes), [n for n, _ in routes]
@@ -307,9 +366,9 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
             break
         if not queue:
             # the other routes did not settle the plan: now the PSO's route is wanted
-            t2, before = time.perf_counter(), pso.certify_seconds
+            t2, before = time.perf_counter(), pso_seconds()
             route, later = later(), None
-            timings["graph"] += time.perf_counter() - t2 - (pso.certify_seconds - before)
+            timings["graph"] += time.perf_counter() - t2 - (pso_seconds() - before)
             if route is None:
                 break
             queue.append(("pso", route))
@@ -335,11 +394,18 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         if k in timings or any(k in r.timings for r in candidates):
             timings[k] = timings.get(k, 0.0) + sum(r.timings.get(k, 0.0) for r in candidates)
     certify_candidates = sum(r.timings.get("certify", 0.0) for r in candidates)
-    history = {"best_cost": list(s.history.get("best_cost", []))}
     # the PSO's curve can only win when it is shorter, and no feasible curve is shorter than the
-    # exact optimum: its certificate is wanted only between the two
-    below_optimum = orc is not None and orc.solved and pso.length < orc.length * (1.0 - 1e-9)
-    if certified and pso.length < min(r.length for r in certified) and not below_optimum and pso.result.feasible:
+    # exact optimum: its certificate is wanted only between the two. A search that never ran is
+    # run for this only when the best refinement is more than `route_tolerance` above the optimum
+    pso_wins = False
+    tol = options.route_tolerance
+    far = (orc is not None and orc.solved and tol is not None and certified
+           and min(r.length for r in certified) > orc.length * (1.0 + tol))
+    if certified and (pso.ran or far):
+        below_optimum = orc is not None and orc.solved and pso.length < orc.length * (1.0 - 1e-9)
+        pso_wins = pso.length < min(r.length for r in certified) and not below_optimum and pso.result.feasible
+    history = pso.history()
+    if pso_wins:
         c = common()
         return certified_result(scenario, "hybrid", curve=pso.curve, timings=timings, history=history,
                                 message=f"every refined route is longer than the certified PSO path "
@@ -354,9 +420,10 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
         best.metrics.update({"routes": names, "certified_candidates": len(certified)})
         best.metrics.setdefault("ipopt_iterations", 0)
         best.history = {**history, **best.history}
-        best.message = f"PSO ({s.nit} iterations); " + best.message
+        best.message = (f"PSO ({pso.search.nit} iterations); " if pso.ran
+                        else "PSO not needed (the exact route settles the plan); ") + best.message
         best.seed, best.options = seed, dataclasses.asdict(options)
-        best.stages = {"pso": c["stages"]["pso"], "refine": dataclasses.replace(best, method="corridor", stages={})}
+        best.stages = {**c["stages"], "refine": dataclasses.replace(best, method="corridor", stages={})}
         return best
     if pso.result.feasible:
         why = candidates[0].message if candidates else "no route was refined"

@@ -23,6 +23,18 @@ class HybridOptions:
     ----------
     pso : SeedPlannerOptions
         The global search (defaults: the seed paper's PSO over 3 free B-spline control points).
+    global_search : {"when_needed", "always"}, default "when_needed"
+        When the PSO runs. ``"when_needed"``: only where its result can change the plan -- when the
+        exact tangent-graph route's refinement does not settle it (a curvature bound, occupancy
+        grids, a route that could not be certified, a refinement more than ``route_tolerance``
+        longer than the exact optimum). Where the exact route's refinement is certified without a
+        curvature bound, the exact route is the shortest homotopy class, so no PSO class can win,
+        and the PSO's own curve could only win by being shorter than that refinement, which is
+        within ``route_tolerance`` of the optimum: the PSO is skipped. ``stages`` then has no
+        ``"pso"`` entry, ``timings`` no ``"pso"``, the metric ``pso_length`` is ``None`` and the
+        plan does not depend on ``seed``. A goal the oracle proves unreachable needs no PSO either
+        (the result then has no path).
+        ``"always"``: run it first, as the seed method does.
     corridor : CorridorOptions
         The corridor refinement of every route (see
         :class:`hybridplan.search.corridor_refine.CorridorOptions`).
@@ -50,10 +62,13 @@ class HybridOptions:
         Where the exact oracle applies, a certified refinement more than this fraction longer than
         the exact optimum means the PSO chose a longer route around the obstacles, which a local
         refinement cannot change: the tangent-graph route is then refined too and the shorter
-        certified path kept. ``None`` turns the check off (the seed method's route stands).
+        certified path kept. ``None`` turns the check off (the seed method's route stands). In the
+        default method a corridor refinement that far above the optimum makes the PSO's curve
+        wanted (``global_search``).
     """
 
     pso: SeedPlannerOptions = nested(SeedPlannerOptions)
+    global_search: str = option("when_needed", OneOf(("when_needed", "always")))
     refine: RefineOptions = nested(RefineOptions)
     multistart: int = option(1, Int(1, 64))
     fallback: str = option("graph", OneOf(("graph", "none")))
