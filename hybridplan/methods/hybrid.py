@@ -312,7 +312,8 @@ def _polish_curvature(scenario: Scenario, res: PlanResult, options: HybridOption
 
 
 @register_method("hybrid", HybridOptions, randomised=True,
-                 description="PSO global search, candidate routes (PSO and exact tangent graph), corridor "
+                 description="PSO global search (where it can change the plan), candidate routes (exact tangent "
+                             "graph and PSO), corridor "
                              "refinement feasible by construction, certified")
 def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_limit: float | None = None,
                callback=None) -> PlanResult:
