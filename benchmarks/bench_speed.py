@@ -7,13 +7,15 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
    <= 20 obstacles (the built-ins and the small :func:`hybridplan.datasets.family_scenario`
    families), <= 60 (``hp.random_scenario(60, seed=k)``), 300 and 1000 circles with clearance
    (``dense-clearance``, ``dense-1000``) and the grid maps (``hybridplan/maps/*.json``: the first
-   plan on a map in a fresh process, and later plans on the loaded map);
+   plan on a map in a fresh process, and later plans on the loaded map); the default method runs
+   its PSO only where it can change the plan (the "PSO ran" column counts the plans where it did),
+   so the small worlds are also planned with ``global_search="always"`` (the seed method's order);
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
    and the smallest of those limits at which it reaches the default method's gap on the same
    world and seed (or "not within 5 s");
 3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles;
-4. the PSO stage alone (``timings["pso"]``): the default method's, and the seed method's (``pso``,
-   the seed paper's settings);
+4. the PSO stage alone (``timings["pso"]``): the default method's where it ran, and the seed
+   method's (``pso``, the seed paper's settings);
 5. plan time against obstacle count (10, 30, 100, 300, 1000 random circles), also as CSV with
    ``--csv``;
 6. the cold command line, ``hybridplan plan seed-env1 --seed 0 --out ...`` from process start to
