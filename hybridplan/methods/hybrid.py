@@ -126,9 +126,9 @@ class _PSOStage:
 
     With ``global_search="always"`` the search runs at once; with ``"when_needed"`` on first use of
     :attr:`result`, :attr:`curve` or :attr:`length` (a plan that the exact route settles never runs
-    it). The default method mostly returns a refined exact route, shorter than the PSO's curve; its
-    certificate is then never looked at, and ``stage()`` is the uncertified result
-    (:func:`~hybridplan.methods.swarm.outcome_uncertified`: never feasible, the message says so).
+    it). When it ran, the plan mostly returns a refined exact route all the same, shorter than the
+    PSO's curve; its certificate is then never looked at, and :meth:`stages` holds the uncertified
+    result (:func:`~hybridplan.methods.swarm.outcome_uncertified`: never feasible, the message says so).
     """
 
     def __init__(self, scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None,
