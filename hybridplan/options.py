@@ -198,12 +198,15 @@ class Points(Check):
 class Nested(Check):
     """Options of options: an instance of ``options_type`` or a mapping of its fields (see :func:`coerce`)."""
 
-    def __init__(self, options_type: type, **kw):
+    def __init__(self, options_type: type, factory: Callable[[], Any] | None = None, **kw):
         super().__init__(**kw)
         self.options_type = options_type
+        self.factory = factory
 
     def check(self, value, field):
-        return coerce(self.options_type, value, field)
+        # a mapping overrides the field's own default (e.g. DMS-PSO's variant), not the type's
+        base = self.factory() if self.factory is not None and isinstance(value, Mapping) else None
+        return coerce(self.options_type, value, field, base=base)
 
     def describe(self):
         return f"a {self.options_type.__name__} or a dict of its fields"
@@ -221,7 +224,7 @@ def option(default: Any = dataclasses.MISSING, check: Check | None = None, *,
 
 def nested(options_type: type, factory: Callable[[], Any] | None = None, *, doc: str | None = None):
     """A field holding options of ``options_type`` (default: its defaults, or ``factory()``)."""
-    return option(check=Nested(options_type), factory=factory or options_type, doc=doc)
+    return option(check=Nested(options_type, factory), factory=factory or options_type, doc=doc)
 
 
 def validate(self) -> None:
@@ -281,7 +284,8 @@ def _suggestion(options_type: type, key: str) -> str | None:
     return best if score >= 0.6 else None
 
 
-def coerce(options_type: type, value: Any, field: str | None = None, *, label: str | None = None):
+def coerce(options_type: type, value: Any, field: str | None = None, *, label: str | None = None,
+           base: Any = None):
     """An ``options_type`` instance from ``None`` (the defaults), an instance, or a mapping of its fields.
 
     Parameters
@@ -295,6 +299,9 @@ def coerce(options_type: type, value: Any, field: str | None = None, *, label: s
     label : str, optional
         The name of ``value`` itself when it has the wrong type (default: ``field``, or
         ``"options"`` without one); :func:`hybridplan.plan` names its ``options`` argument so.
+    base : options_type, optional
+        What a mapping's missing fields are taken from (default: ``options_type()``), e.g. a
+        nested field's own default.
 
     Raises
     ------
@@ -315,7 +322,7 @@ def coerce(options_type: type, value: Any, field: str | None = None, *, label: s
             fail(_join(field, str(key)), f"one of {sorted(known)}", key,
                  detail="unknown option" + (f"; did you mean {near!r}?" if near else ""))
     try:
-        return options_type(**value)
+        return options_type(**value) if base is None else dataclasses.replace(base, **value)
     except OptionsError as err:
         if not field:
             raise

@@ -236,3 +236,13 @@ def test_a_field_without_a_check_is_refused_at_definition():
     rows = describe(Good)
     assert rows[0] == ("x", "int", 1, "An x.", 0)
     assert rows[1].name == "inner" and rows[2].name == "inner.n_particles" and rows[2].depth == 1
+
+
+def test_nested_mapping_keeps_the_fields_own_default():
+    """A dict for a nested field overrides that field's default, not the type's: DMS-PSO's swarm
+    given only a particle count stays a DMS swarm."""
+    opts = coerce(DMSPSOOptions, {"pso": {"n_particles": 10}})
+    assert opts.pso.variant == "dms" and opts.pso.n_particles == 10
+    assert coerce(DMSPSOOptions, {"pso": {"variant": "gbest"}}).pso.variant == "gbest"
+    with pytest.raises(OptionsError, match=r"pso\.n_particle\b.*did you mean 'n_particles'"):
+        coerce(DMSPSOOptions, {"pso": {"n_particle": 10}})
