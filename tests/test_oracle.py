@@ -554,6 +554,31 @@ def test_lazy_equals_full_on_families(name, seed):
     _same_answer(family_scenario(name, seed, 1.0))
 
 
+#: ``shortest_path(family_scenario(name, k))`` lengths, worlds 0-9, recorded before the batched
+#: polygon pass (:mod:`hybridplan.search.oracle.polygon_pass`) replaced the per-polygon loop
+FAMILY_LENGTHS = {
+    "maze": (6.861809338173882, 6.447894033875615, 6.36944455576867, 21.163844004482517, 7.843648327153266,
+             12.115752075542677, 4.447331037472047, 10.81729606721431, 13.150711927856392, 3.1185456820806383),
+    "rect-passages": (6.733201358963219, 8.189987441918944, 5.050658389894627, 6.021585759119985,
+                      10.626760152878981, 13.562365563183466, 9.720266851505954, 10.835816605234593,
+                      8.38341715434357, 7.312000349495069),
+    "nonconvex": (10.045127606702549, 9.22914338753038, 9.074523890565516, 8.56366106616202, 8.834462864632215,
+                  8.824454653410243, 9.269166286766106, 9.0983805803601, 9.289817744704111, 8.980269613309709),
+    "slit": (4.688818694978155, 6.843223086372415, 4.132145002064695, 5.519149537684741, 8.849721725236245,
+             5.2835679979539005, 6.272785293880903, 9.980044561603577, 7.425160094223057, 8.640523309433728),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FAMILY_LENGTHS))
+def test_family_lengths_unchanged(name):
+    from hybridplan.datasets import family_scenario
+
+    for k, expected in enumerate(FAMILY_LENGTHS[name]):
+        res = shortest_path(family_scenario(name, k), method="lazy")
+        assert res.status == "solved"
+        assert math.isclose(res.length, expected, rel_tol=1e-9), (name, k)
+
+
 @pytest.mark.slow
 def test_lazy_equals_full_on_dense_1000():
     from hybridplan.datasets import family_scenario

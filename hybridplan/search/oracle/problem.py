@@ -9,6 +9,7 @@ import numpy as np
 from ...world import point_segment_distance, segments_intersect
 from .blocked_arcs import ArcRuns
 from .geometry import _KEY, _DiskBuckets, _cross
+from .polygon_pass import PolygonPass
 
 # ------------------------------------------------------------------------------------------------
 # the problem, prepared
@@ -44,6 +45,7 @@ class _Problem:
             centers.append(v[convex])
             radii.append(np.full(int(convex.sum()), self.cp))
             owner.append(np.full(int(convex.sum()), pi))
+        self.poly_pass = PolygonPass(world, self.polys, self.cp, self.eps)
         self.C = np.concatenate(centers).reshape(-1, 2)
         self.R = np.concatenate(radii)
         self.owner = np.concatenate(owner).astype(np.int64)
@@ -170,14 +172,7 @@ class _Problem:
 
     def _polygon_pass(self, A, B, alive):
         """Mark dead the live segments ``[A, B]`` that enter a grown polygon (box-screened)."""
-        lo = np.minimum(A, B)
-        hi = np.maximum(A, B)
-        for v, box, poly in self.polys:
-            cand = alive & np.all(hi >= box[:2], axis=1) & np.all(lo <= box[2:], axis=1)
-            ii = np.nonzero(cand)[0]
-            if len(ii):
-                blocked = self._polygon_blocks(v, poly, A[ii], B[ii])
-                alive[ii[blocked]] = False
+        self.poly_pass.mark(A, B, alive)
 
     def segments_free_batch(self, A, B, ends_done=False, ends_only=False):
         """:meth:`segments_free` for small batches: the same disks, pair tests and polygon tests.
