@@ -7,8 +7,13 @@ the exact :meth:`~hybridplan.geometry.occupancy.OccupancyGrid.signed_distance`.
 The functions take the grid as their first argument and cache their samples in the grid's
 ``_field_cache`` (a per-grid dict), so :meth:`OccupancyGrid.field` and
 :meth:`OccupancyGrid.smooth_distance` are thin methods over them. Only numpy and scipy are used;
-the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``, ``origin`` and
-``signed_distance``.
+the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``, ``origin``,
+``cell_centers`` and ``signed_distance``.
+
+The exact distances' helpers live here too, as they are distance transforms: the grid's inner and
+outer transforms (cached on the grid), its depth, and cheap *proved* bounds of the exact signed
+distance at any point (:func:`distance_bounds`), which let the exact segment distance skip most of
+the work.
 """
 
 from __future__ import annotations
@@ -18,11 +23,13 @@ from typing import Sequence
 
 import numpy as np
 
+from .squares import point_square_distance
+
 # ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
 # imported: that module imports this one)
 
 __all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
-           "smooth_distance"]
+           "smooth_distance", "inner_transform", "outer_transform", "depth", "distance_bounds"]
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -115,9 +122,17 @@ def field(grid: "OccupancyGrid", bounds: Sequence[float] | None = None) -> tuple
     if grid.n_occupied == 0:
         sd = np.full(big.shape, 10.0 * res * math.hypot(*big.shape))
     else:
-        outside = distance_transform_edt(~big) * res - h
-        inside = distance_transform_edt(big) * res - h
-        sd = np.where(big, -inside, outside)
+        outside = distance_transform_edt(~big)
+        if "outer" not in cache and u0 <= -1 and v0 <= -1 and u1 >= nx + 1 and v1 >= ny + 1:
+            # the padded grid's outer transform is a slice of this one (no occupied cell lies outside)
+            outer = np.array(outside[-v0 - 1:-v0 + ny + 1, -u0 - 1:-u0 + nx + 1])
+            outer.flags.writeable = False
+            cache["outer"] = outer
+        sd = outside * res - h
+        # inside: the grid's own inner transform (the same distances: see ``OccupancyGrid._inner_edt``)
+        inner = grid._inner_edt[0][1:-1, 1:-1]
+        part = sd[-v0:-v0 + ny, -u0:-u0 + nx]
+        np.copyto(part, -(inner * res - h), where=grid.occupied)
     values = np.ascontiguousarray(sd[r0 - v0:r1 - v0, c0 - u0:c1 - u0].T)
     x0, y0 = grid.origin
     xs = x0 + (np.arange(c0, c1) + 0.5) * res
@@ -195,3 +210,132 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
     if (~within).any():
         out[~within] = grid.signed_distance(flat[~within])
     return out.reshape(shape)
+
+
+# ------------------------------------------------------------------------------------------------
+# transforms of the padded grid, depth and bounds (the exact distances' helpers)
+
+
+def inner_transform(grid: "OccupancyGrid") -> tuple[np.ndarray, np.ndarray]:
+    """The distance transform of the grid padded with one free ring: ``(D, nearest)``.
+
+    ``D[i, j]`` (cells) is the distance from the centre of padded cell ``(i, j)`` to the nearest
+    free cell centre (0 for free cells), ``nearest[:, i, j]`` that free cell's padded index. Every
+    grid cell is nearer to the ring than to any free cell beyond it (clamping into the ring's box
+    shortens every distance), so ``D`` is the inner transform of any window holding the grid and
+    its ring: :func:`field` reuses it. Use ``grid._inner_edt`` (cached).
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    d, nearest = distance_transform_edt(occ, return_indices=True)
+    for arr in (d, nearest):
+        arr.flags.writeable = False
+    return d, nearest
+
+
+def outer_transform(grid: "OccupancyGrid") -> np.ndarray:
+    """``D[i, j]`` (cells): distance from the centre of padded cell ``(i, j)`` to the nearest occupied
+    cell centre (0 for occupied cells; ``inf`` everywhere without any). Use ``grid._outer_edt``."""
+    cached = grid._field_cache.get("outer")
+    if cached is not None:
+        return cached
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    if grid.n_occupied == 0:
+        d = np.full(occ.shape, np.inf)
+    else:
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(~occ)
+    d.flags.writeable = False
+    return d
+
+
+def distance_bounds(grid: "OccupancyGrid", points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Proved bounds ``lo <= signed_distance <= hi`` at ``points`` ``(k, 2)``, each ``(k,)``, metres.
+
+    A point ``p`` in free padded cell ``q`` (centre ``c``, outer transform ``D`` in metres): the
+    occupied centre at ``D`` gives ``sd(p) <= |p - c| + D - h`` (its square holds the disk of radius
+    ``h``), and every occupied square is at least ``D - h sqrt 2`` from ``c``, so
+    ``sd(p) >= D - h sqrt 2 - |p - c|``. A point in an occupied cell has ``sd <= 0`` and
+    ``sd >= -(inner D + h sqrt 2 + |p - c|)`` likewise. A point beyond the padded grid is moved to its
+    nearest point ``p'`` of it: ``hi = |p - p'| + hi(p')``, ``lo`` the distance to the grid's box.
+    The bounds are within about two cells of each other.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    r = grid.resolution
+    h = 0.5 * r
+    ny, nx = grid.shape
+    x0, y0 = grid.origin
+    # the padded grid spans [x0 - r, x0 + (nx + 1) r] x [y0 - r, y0 + (ny + 1) r]
+    lo_box = np.array([x0 - r, y0 - r])
+    hi_box = np.array([x0 + (nx + 1) * r, y0 + (ny + 1) * r])
+    q = np.clip(p, lo_box, np.nextafter(hi_box, -np.inf))
+    moved = np.hypot(*(p - q).T)
+    cols = np.clip(np.floor((q[:, 0] - x0) / r).astype(np.int64) + 1, 0, nx + 1)
+    rows = np.clip(np.floor((q[:, 1] - y0) / r).astype(np.int64) + 1, 0, ny + 1)
+    cx = x0 + (cols - 0.5) * r
+    cy = y0 + (rows - 0.5) * r
+    off = np.hypot(q[:, 0] - cx, q[:, 1] - cy)
+    D = grid._outer_edt[rows, cols] * r
+    occupied = D == 0.0
+    hi = np.where(occupied, 0.0, off + D - h) + moved
+    if np.any(occupied):
+        inner = grid._inner_edt[0][rows, cols] * r
+        lo_in = -(inner + h * _SQRT2 + off)
+    else:
+        lo_in = 0.0
+    lo = np.where(occupied, lo_in, D - h * _SQRT2 - off)
+    # beyond the padded grid: the distance to the grid's box (where every occupied cell lies)
+    gx0, gy0, gx1, gy1 = grid.extent
+    box = np.hypot(np.maximum(0.0, np.maximum(gx0 - p[:, 0], p[:, 0] - gx1)),
+                   np.maximum(0.0, np.maximum(gy0 - p[:, 1], p[:, 1] - gy1)))
+    lo = np.where(moved > 0.0, np.maximum(lo - moved, box), lo)
+    # rounding: the bounds are widened by a hair (a point in an occupied cell keeps hi = 0 exactly)
+    eps = 1e-9 * r
+    return lo - eps, np.where(hi > 0.0, hi + eps, hi)
+
+
+def depth(grid: "OccupancyGrid") -> float:
+    """``grid.depth``: the largest inner distance over the half-cell lattice of the deepest cells.
+
+    The lattice points are measured exactly in order of a cheap upper bound (the distance to the
+    squares of the free cells nearest the centres of the cells a point touches) until the bound of
+    the rest is no larger than the best exact value: the same maximum as measuring them all.
+    """
+    h = 0.5 * grid.resolution
+    if grid.n_occupied == 0:
+        return h
+    d, nearest = grid._inner_edt
+    r = grid.resolution
+    # the exact inner distance of a centre at EDT distance D lies in [D - h sqrt2, D - h], and the
+    # supremum is within h sqrt2 of a centre: the deepest point lies in a cell with D >= max - 2 h sqrt2
+    flat = d.ravel()
+    cand = np.flatnonzero(flat * r >= float(flat.max()) * r - 2.0 * _SQRT2 * h - 1e-12)
+    # a lower bound from the deepest centres; a cell whose centre bound D - h plus h sqrt2 (its
+    # farthest lattice point) does not exceed it holds no deeper lattice point
+    w = d.shape[1]
+    top = cand[np.argsort(-flat[cand], kind="stable")[:256]]
+    lower = float(-grid.signed_distance(grid.cell_centers(top // w - 1, top % w - 1)).min())
+    cand = cand[flat[cand] * r - h + h * _SQRT2 > lower - 1e-9 * h]
+    rows, cols = cand // w, cand % w
+    centres = grid.cell_centers(rows - 1, cols - 1)
+    steps = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
+    pts = (centres[:, None, :] + h * np.array(steps, dtype=float)).reshape(-1, 2)
+    # -signed_distance <= the distance to any free square (and <= 0 outside the occupied cells)
+    ub = np.full((len(rows), len(steps)), np.inf)
+    for k, (sx, sy) in enumerate(steps):
+        for ax, ay in {(0, 0), (sx, 0), (0, sy), (sx, sy)}:
+            # candidate cells are occupied, so their neighbours lie inside the padded grid
+            fr, fc = nearest[0, rows + ay, cols + ax], nearest[1, rows + ay, cols + ax]
+            np.minimum(ub[:, k], point_square_distance(pts[k::len(steps)], grid.cell_centers(fr - 1, fc - 1), h),
+                       out=ub[:, k])
+    ub = ub.ravel()
+    order = np.argsort(-ub, kind="stable")
+    pts, ub = pts[order], ub[order]
+    best, k, batch = lower, 0, 256
+    while k < len(pts) and ub[k] > best:
+        stop = min(len(pts), k + batch)
+        best = max(best, float(-grid.signed_distance(pts[k:stop]).min()))
+        k, batch = stop, 4 * batch
+    return float(max(h, best))

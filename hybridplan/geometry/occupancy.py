@@ -34,7 +34,7 @@ from __future__ import annotations
 import hashlib
 import math
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -299,10 +299,12 @@ class OccupancyGrid:
         deepest of three points inside each piece gives the depth (each piece lies in one closed cell, so it is
         wholly inside or wholly outside the interior; the sign is exact, the depth a lower bound).
 
-        Each segment is cut into pieces of at most 4 cells; a piece with midpoint ``m`` and
-        half-length ``l`` whose ends and midpoint are at least ``u > 0`` from the obstacle can only be
-        nearest to boundary cells whose centre is within ``u + l + h sqrt(2)`` of ``m`` (a ball query
-        of the KD-tree); the segment-to-square distance of those is exact.
+        Each segment is cut into pieces of at most 4 cells. Table bounds of the distance at their
+        ends and midpoints (:func:`~hybridplan.geometry.distance_field.distance_bounds`) give each
+        piece an upper bound ``u`` and a lower one; the segment's distance is at most ``U``, the least
+        ``u``. Only pieces whose lower bound is below ``U`` can hold the minimum; such a piece (midpoint
+        ``m``, half-length ``l``) can only be nearer than ``min(u, U)`` to boundary cells whose centre is
+        within ``min(u, U) + l + h sqrt(2)`` of ``m`` (a ball query of the KD-tree), measured exactly.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -323,18 +325,28 @@ class OccupancyGrid:
         k = np.arange(len(seg_of)) - first[seg_of]
         step = (b - a)[seg_of] / n_pieces[seg_of, None]
         pa = a[seg_of] + k[:, None] * step
-        pb = pa + step
+        # the pieces tile the segment exactly: each ends where the next starts
         last = k == n_pieces[seg_of] - 1
+        pb = np.empty_like(pa)
+        pb[:-1] = pa[1:]
         pb[last] = b[seg_of[last]]
         pm = 0.5 * (pa + pb)
-        sd = self.signed_distance(np.concatenate([pa, pb, pm]))
         P = len(pa)
-        ub = np.minimum(np.minimum(sd[:P], sd[P:2 * P]), sd[2 * P:])
+        lo, hi = _df.distance_bounds(self, np.concatenate([pa, b, pm]))
+        hi_b = np.empty(P)
+        hi_b[:-1] = hi[1:P]
+        hi_b[last] = hi[P:P + n]
+        ub = np.minimum(np.minimum(hi[:P], hi_b), hi[P + n:])
+        half = 0.5 * np.hypot(*(pb - pa).T)
+        lb = lo[P + n:] - half
+        seg_ub = np.minimum.reduceat(ub, first)
         piece = ub.copy()
-        free = np.flatnonzero(ub > 0)
+        # a segment whose bound is <= 0 meets the cells: the contact-or-depth test below decides
+        su = seg_ub[seg_of]
+        free = np.flatnonzero((su > 0) & (lb < su))
         if len(free):
-            half = 0.5 * np.hypot(*(pb[free] - pa[free]).T)
-            radius = ub[free] + half + h * _SQRT2 + 1e-9 * res
+            half = half[free]
+            radius = np.minimum(ub[free], su[free]) + half + h * _SQRT2 + 1e-9 * res
             lists = self._occ_tree.query_ball_point(pm[free], radius, return_sorted=False)
             counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
             if counts.sum():
@@ -373,29 +385,26 @@ class OccupancyGrid:
         return np.minimum(out, 0.0)
 
     @cached_property
+    def _inner_edt(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`hybridplan.geometry.distance_field.inner_transform` (cached)."""
+        return _df.inner_transform(self)
+
+    @cached_property
+    def _outer_edt(self) -> np.ndarray:
+        """:func:`hybridplan.geometry.distance_field.outer_transform` (cached)."""
+        return _df.outer_transform(self)
+
+    @cached_property
     def depth(self) -> float:
         """Largest inner distance (``max -signed_distance``), metres (>= ``res / 2``).
 
         Used to normalise penetration in the seed cost, as a circle's radius is. Taken over the
         half-cell lattice (cell centres, corners and edge midpoints) of the cells deepest by the
         distance transform; within ``res / (2 sqrt 2)`` of the supremum (the distance is
-        1-Lipschitz), and exact for rectangular blocks.
+        1-Lipschitz), and exact for rectangular blocks. See
+        :func:`hybridplan.geometry.distance_field.depth`.
         """
-        from scipy.ndimage import distance_transform_edt
-
-        h = 0.5 * self.resolution
-        if self.n_occupied == 0:
-            return h
-        occ = np.pad(self.occupied, 1, constant_values=False)
-        edt = distance_transform_edt(occ) * self.resolution
-        # the exact inner distance of a centre at EDT distance D lies in [D - h sqrt2, D - h], and the
-        # supremum is within h sqrt2 of a centre: the deepest point lies in a cell with D >= max - 2 h sqrt2
-        cand = edt >= edt.max() - 2.0 * _SQRT2 * h - 1e-12
-        rows, cols = np.nonzero(cand)
-        centres = self.cell_centers(rows - 1, cols - 1)
-        offsets = np.array([[dx, dy] for dx in (-h, 0.0, h) for dy in (-h, 0.0, h)])
-        pts = (centres[:, None, :] + offsets).reshape(-1, 2)
-        return float(max(h, -self.signed_distance(pts).min()))
+        return _df.depth(self)
 
     # -- smooth field (hybridplan.geometry.distance_field; samples cached on the grid) ------------
     @cached_property
@@ -453,8 +462,6 @@ class OccupancyGrid:
 
     def with_source(self, source: str | None, path: Path | None = None) -> "OccupancyGrid":
         """A copy with another ``source`` (and resolved ``path``)."""
-        from dataclasses import replace
-
         return replace(self, source=source, path=path)
 
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -278,6 +278,69 @@ def shortcut_polyline(world: World, pts: np.ndarray, required: np.ndarray) -> np
     return pts[keep]
 
 
+def _cache(world: World) -> dict | None:
+    """The per-map cache: a dict on the world's first grid (it lives as long as the map)."""
+    return world.grids[0]._field_cache if world.grids else None
+
+
+def _copy(res: GridSearchResult, seconds: float) -> GridSearchResult:
+    """A copy of a cached result whose arrays the caller may modify."""
+    return replace(res, path=None if res.path is None else np.array(res.path),
+                   node_path=None if res.node_path is None else np.array(res.node_path),
+                   seconds=seconds, timings=dict(res.timings))
+
+
+@dataclass(frozen=True, eq=False)
+class _Lattice:
+    """What the search derives from the map and the clearance alone (cached per map)."""
+
+    c: float
+    ax: float
+    ay: float
+    nx: int
+    ny: int
+    delta: float
+    xs: np.ndarray
+    ys: np.ndarray
+    free: np.ndarray
+    labels: np.ndarray
+    n_free: int
+    edges: tuple
+
+
+def _map_lattice(world: World, clr: float, cell_size, margin, max_nodes: int) -> _Lattice:
+    """The lattice, its free nodes, the labels of the unreachability proof and the edges (cached)."""
+    from scipy.ndimage import label
+
+    cache = _cache(world)
+    key = ("lattice", world, float(clr), cell_size, margin, max_nodes)
+    hit = cache.get(key) if cache is not None else None
+    if hit is not None:
+        return hit
+    c, ax, ay, nx, ny = _lattice(world, clr, cell_size, max_nodes)
+    r = min(g.resolution for g in world.grids) if world.grids else None
+    delta = float(margin) if margin is not None else (1.5 * r if r is not None else 1e-3 * world.size)
+    xs = ax + c * np.arange(nx)
+    ys = ay + c * np.arange(ny)
+    lo, hi = _node_clearance(world, xs, ys)
+    # free nodes lie inside the bounds, which are convex: so do the segments between them
+    X, Y = np.meshgrid(xs, ys)
+    x0, y0, x1, y1 = world.bounds
+    inb = np.minimum(np.minimum(X - x0, x1 - X), np.minimum(Y - y0, y1 - Y))
+    free = (lo >= clr + delta + c / _SQRT2) & (inb >= 0.0)
+    # the proof of unreachability (module docstring): 8-connected components of the squares that
+    # may hold a feasible point
+    tol = 1e-9 * world.size
+    possible = hi >= clr - c / _SQRT2 - tol
+    labels, _ = label(possible, structure=np.ones((3, 3), dtype=int))
+    for arr in (xs, ys, free, labels):
+        arr.flags.writeable = False
+    out = _Lattice(c, ax, ay, nx, ny, delta, xs, ys, free, labels, int(free.sum()), _edges(free, c))
+    if cache is not None:
+        cache[key] = out
+    return out
+
+
 def grid_search(
     scenario: Scenario,
     *,
@@ -308,7 +371,6 @@ def grid_search(
     -------
     GridSearchResult
     """
-    from scipy.ndimage import label
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
@@ -317,32 +379,30 @@ def grid_search(
     clr = scenario.clearance
     start = np.asarray(scenario.start, dtype=float)
     goal = np.asarray(scenario.goal, dtype=float)
-    c, ax, ay, nx, ny = _lattice(world, clr, cell_size, int(max_nodes))
-    r = min(g.resolution for g in world.grids) if world.grids else None
-    delta = float(margin) if margin is not None else (1.5 * r if r is not None else 1e-3 * world.size)
-    xs = ax + c * np.arange(nx)
-    ys = ay + c * np.arange(ny)
-    lo, hi = _node_clearance(world, xs, ys)
-    # free nodes lie inside the bounds, which are convex: so do the segments between them
-    X, Y = np.meshgrid(xs, ys)
-    x0, y0, x1, y1 = world.bounds
-    inb = np.minimum(np.minimum(X - x0, x1 - X), np.minimum(Y - y0, y1 - Y))
-    free = (lo >= clr + delta + c / _SQRT2) & (inb >= 0.0)
-    t_clear = time.perf_counter() - t0
-    timings = {"clearance": t_clear}
-    base = dict(cell_size=c, margin=delta, n_nodes=nx * ny, n_free=int(free.sum()))
+    cache = _cache(world)
+    key = ("grid_search", world, float(clr), tuple(start), tuple(goal), cell_size, margin, int(max_nodes), bool(shortcut))
+    hit = cache.get(key) if cache is not None else None
+    if hit is not None:
+        return _copy(hit, time.perf_counter() - t0)
+    lat = _map_lattice(world, clr, cell_size, margin, int(max_nodes))
+    c, ax, ay, nx, ny, delta = lat.c, lat.ax, lat.ay, lat.nx, lat.ny, lat.delta
+    xs, ys, free, labels = lat.xs, lat.ys, lat.free, lat.labels
+    timings = {"clearance": time.perf_counter() - t0}
+    base = dict(cell_size=c, margin=delta, n_nodes=nx * ny, n_free=lat.n_free)
 
     def done(status, path, node_path, message):
         timings["total"] = time.perf_counter() - t0
-        return GridSearchResult(status, path, node_path, _polyline_length(path), _polyline_length(node_path),
-                                proved=status == "unreachable", seconds=timings["total"], message=message,
-                                timings=timings, **base)
+        out = GridSearchResult(status, path, node_path, _polyline_length(path), _polyline_length(node_path),
+                               proved=status == "unreachable", seconds=timings["total"], message=message,
+                               timings=timings, **base)
+        if cache is not None:
+            if len(cache) > 64:
+                for k in [k for k in cache if k[0] == "grid_search"][:32]:
+                    del cache[k]
+            cache[key] = _copy(out, out.seconds)
+        return out
 
-    # the proof of unreachability (module docstring): 8-connected components of the squares that
-    # may hold a feasible point
     tol = 1e-9 * world.size
-    possible = hi >= clr - c / _SQRT2 - tol
-    labels, _ = label(possible, structure=np.ones((3, 3), dtype=int))
 
     def square_of(p):
         j = int(np.clip(math.floor((p[0] - ax) / c + 0.5), 0, nx - 1))
@@ -357,7 +417,7 @@ def grid_search(
 
     t1 = time.perf_counter()
     n = nx * ny
-    ei, ej, ew = _edges(free, c)
+    ei, ej, ew = lat.edges
     si, sw = _connect(world, start, clr, free, xs, ys, c, ax, ay)
     gi, gw = _connect(world, goal, clr, free, xs, ys, c, ax, ay)
     S, G = n, n + 1
