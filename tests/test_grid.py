@@ -259,6 +259,65 @@ def test_signed_distance_matches_brute_force(seed):
     assert g.depth >= 1.5 * res - 1e-12
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_distance_bounds_bracket_the_exact_distance(seed):
+    # the table bounds that let the segment distance skip pieces: proved, and within ~2 cells
+    from hybridplan.geometry.distance_field import distance_bounds
+
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng)
+    res, origin = 0.3, (-1.2, 0.7)
+    g = OccupancyGrid(occ, res, origin)
+    x0, y0, x1, y1 = g.extent
+    pts = rng.uniform([x0 - 3, y0 - 3], [x1 + 3, y1 + 3], size=(4000, 2))
+    cx = x0 + res * rng.integers(-2, occ.shape[1] + 3, 300)
+    cy = y0 + res * rng.integers(-2, occ.shape[0] + 3, 300)
+    pts = np.concatenate([pts, np.stack([cx, cy], 1), np.stack([cx, cy + 0.5 * res], 1)])
+    lo, hi = distance_bounds(g, pts)
+    want = ref_sd(pts, occ, res, origin)
+    assert np.all(lo <= want + 1e-12) and np.all(want <= hi + 1e-12)
+    # outside the cells (where the segment distance uses them) they are within two cells
+    near = np.all((pts >= [x0 - res, y0 - res]) & (pts <= [x1 + res, y1 + res]), axis=1) & (want > 0)
+    assert near.sum() > 500 and np.all((hi - lo)[near] <= 2.0 * res)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_depth_is_the_maximum_over_the_half_cell_lattice(seed):
+    # the pruned search gives exactly the maximum of the exact inner distance over the half-cell
+    # lattice of every occupied cell (measured here by brute force)
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, 12, 15, 0.5)
+    occ[6:11, 2:9] = True
+    res, origin = 0.25, (0.4, -0.3)
+    g = OccupancyGrid(occ, res, origin)
+    h = res / 2
+    centres = squares_of(occ, res, origin)
+    lattice = (centres[:, None, :] + h * np.array([[i, j] for i in (-1, 0, 1) for j in (-1, 0, 1)])).reshape(-1, 2)
+    assert g.depth == pytest.approx(max(h, float(-ref_sd(lattice, occ, res, origin).min())), abs=1e-12)
+
+
+def test_grid_rectangles_cover_exactly_the_boundary_cells():
+    from hybridplan.geometry.separation import grid_rectangles
+
+    rng = np.random.default_rng(4)
+    occ = random_grid(rng, 30, 40, 0.4)
+    occ[5:20, 10:35] = True
+    res, origin = 0.2, (1.0, -2.0)
+    g = OccupancyGrid(occ, res, origin)
+    c, half = grid_rectangles(g, max_cells=5)
+    assert np.all(half > 0) and np.all(half <= 2.5 * res + 1e-12)
+    cover = np.zeros(occ.shape, dtype=int)
+    for (x, y), (hx, hy) in zip(c, half):
+        j0, j1 = round((x - hx - origin[0]) / res), round((x + hx - origin[0]) / res)
+        i0, i1 = round((y - hy - origin[1]) / res), round((y + hy - origin[1]) / res)
+        cover[i0:i1, j0:j1] += 1
+    pad = np.pad(occ, 1)
+    boundary = occ & ~(pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:])
+    # each boundary cell in exactly one rectangle, nothing else covered (all rectangles occupied)
+    np.testing.assert_array_equal(cover, boundary.astype(int))
+    assert len(c) < boundary.sum()
+
+
 def test_segment_distance_hand_case():
     occ = np.zeros((3, 3), dtype=bool)
     occ[1, 1] = True  # the unit square [1, 2] x [1, 2]

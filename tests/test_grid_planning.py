@@ -246,3 +246,21 @@ def test_movingai_reference_length_round_trip(tmp_path):
     assert m["reference_gap_pct"] == pytest.approx(100 * (res.length / 39.5 - 1))
     with pytest.raises(hp.ScenarioError if hasattr(hp, "ScenarioError") else ValueError):
         scen.replace(reference_length=-1.0)
+
+
+def test_grid_search_is_cached_per_map_and_query():
+    # a later plan on the same map reuses the lattice and the route; the caller's copy is its own
+    scen = load_example("office")
+    a = grid_search(scen)
+    b = grid_search(scen)
+    assert a.status == b.status == "solved"
+    np.testing.assert_array_equal(a.path, b.path)
+    assert a.length == b.length
+    b.path[:] = 0.0
+    np.testing.assert_array_equal(grid_search(scen).path, a.path)
+    # another query on the same map: the lattice is shared, the route is new and still free
+    other = scen.replace(goal=tuple(np.asarray(scen.start, dtype=float) + 0.5 * (np.asarray(scen.goal) - scen.start)))
+    c = grid_search(other)
+    if c.solved:
+        d = scen.world.segment_clearance(c.path[:-1], c.path[1:])
+        assert np.all(d >= scen.clearance - 1e-9)

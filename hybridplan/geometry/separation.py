@@ -69,7 +69,9 @@ class ConvexObstacles:
 
     @property
     def square_r_max(self) -> float:
-        return float(np.sqrt(2.0) * self.square_half.max(initial=0.0)) if self.square_half is not None else 0.0
+        if self.square_half is None or not len(self.square_half):
+            return 0.0
+        return float(np.hypot(self.square_half[:, 0], self.square_half[:, 1]).max())
 
 
 def _pad_pieces(raw: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -104,12 +106,66 @@ def _cached(world, cx: float, cy: float, scale: float, extra: tuple) -> ConvexOb
         pr = np.linalg.norm(pieces - pc[:, None, :], axis=-1).max(axis=1)
     else:
         pc, pr = np.zeros((0, 2)), np.zeros(0)
-    # occupied cells of grids: only those with a free 4-neighbour can be the nearest to free space
-    sq_c = [(g._occ_boundary - centre) / scale for g in world.grids]
-    sq_h = [np.full(len(c), 0.5 * g.resolution / scale) for c, g in zip(sq_c, world.grids)]
+    # occupied cells of grids: only those with a free 4-neighbour can be the nearest to free space,
+    # merged into rectangles of such cells (each a convex subset of the obstacle)
+    rects = [grid_rectangles(g) for g in world.grids]
+    sq_c = [(c - centre) / scale for c, _ in rects]
+    sq_h = [hh / scale for _, hh in rects]
     sq_c = np.concatenate(sq_c) if sq_c else np.zeros((0, 2))
-    sq_h = np.concatenate(sq_h) if sq_h else np.zeros(0)
+    sq_h = np.concatenate(sq_h) if sq_h else np.zeros((0, 2))
     return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc), sq_c, sq_h, _tree(sq_c))
+
+
+#: longest side of a grid rectangle, in cells (it bounds the rectangles' radius in the ball queries)
+RECT_MAX_CELLS = 8
+
+
+def grid_rectangles(grid, max_cells: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's boundary cells (occupied, with a free 4-neighbour) merged into rectangles.
+
+    Runs of boundary cells along each row are cut into pieces of at most ``max_cells`` cells; pieces
+    with the same columns in consecutive rows are stacked (again at most ``max_cells`` high). Every
+    rectangle is a union of occupied cells, so a convex subset of the obstacle, and every boundary
+    cell lies in one: a set separated from every rectangle is separated from every boundary cell.
+    Returns ``(centres (k, 2), half-sides (k, 2))``, metres.
+    """
+    L = int(max_cells or RECT_MAX_CELLS)
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    inner = occ[1:-1, 1:-1]
+    bnd = inner & ~(occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:])
+    ny, nx = bnd.shape
+    # horizontal runs: starts and ends of the True stretches of each row, cut every L cells
+    pad = np.zeros((ny, nx + 2), dtype=bool)
+    pad[:, 1:-1] = bnd
+    d = np.diff(pad.astype(np.int8), axis=1)
+    rs, cs = np.nonzero(d == 1)
+    _, ce = np.nonzero(d == -1)       # same row order as the starts
+    lengths = ce - cs
+    pieces = (lengths + L - 1) // L
+    row = np.repeat(rs, pieces)
+    k = np.arange(int(pieces.sum())) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    j0 = np.repeat(cs, pieces) + k * L
+    j1 = np.minimum(j0 + L, np.repeat(ce, pieces))          # exclusive
+    # stack runs with the same columns in consecutive rows (runs sorted by columns, then row)
+    order = np.lexsort((row, j1, j0))
+    row, j0, j1 = row[order], j0[order], j1[order]
+    new = np.ones(len(row), dtype=bool)
+    new[1:] = (j0[1:] != j0[:-1]) | (j1[1:] != j1[:-1]) | (row[1:] != row[:-1] + 1)
+    group = np.cumsum(new) - 1
+    first = np.flatnonzero(new)
+    height_pos = np.arange(len(row)) - first[group]
+    # cut stacks every L rows
+    new |= (height_pos % L) == 0
+    group = np.cumsum(new) - 1
+    first = np.flatnonzero(new)
+    i0 = row[first]
+    i1 = np.maximum.reduceat(row, first) + 1
+    j0, j1 = j0[first], j1[first]
+    r = grid.resolution
+    x0, y0 = grid.origin
+    centres = np.stack([x0 + 0.5 * (j0 + j1) * r, y0 + 0.5 * (i0 + i1) * r], axis=-1)
+    halves = np.stack([0.5 * (j1 - j0) * r, 0.5 * (i1 - i0) * r], axis=-1)
+    return centres.astype(float), halves.astype(float)
 
 
 def convex_obstacles(world, centre, scale: float, extra_pieces: tuple = ()) -> ConvexObstacles:
@@ -222,9 +278,9 @@ _SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 
 def _square_pieces(obs: ConvexObstacles, idx: np.ndarray) -> ConvexObstacles:
     """The squares ``idx`` as convex pieces (a view for :func:`_piece_planes`)."""
-    v = obs.square_centers[idx][:, None, :] + obs.square_half[idx][:, None, None] * _SQUARE
+    v = obs.square_centers[idx][:, None, :] + obs.square_half[idx][:, None, :] * _SQUARE
     return ConvexObstacles(obs.centers, obs.radii, v, np.full(len(idx), 4), obs.square_centers[idx],
-                           obs.square_half[idx] * np.sqrt(2.0), None, None)
+                           np.hypot(obs.square_half[idx, 0], obs.square_half[idx, 1]), None, None)
 
 
 def _square_planes(sets, obs, s_idx, q_idx, clearance):
@@ -236,17 +292,17 @@ def _square_planes(sets, obs, s_idx, q_idx, clearance):
     """
     q = sets[s_idx]                                   # (P, m, 2)
     c = obs.square_centers[q_idx]                     # (P, 2)
-    h = obs.square_half[q_idx]                        # (P,)
-    lo, hi = c - h[:, None], c + h[:, None]
+    h = obs.square_half[q_idx]                        # (P, 2): half-sides along x and y
+    lo, hi = c - h, c + h
     d1 = q - np.clip(q, lo[:, None, :], hi[:, None, :])                       # (P, m, 2)
-    v = c[:, None, :] + h[:, None, None] * _SQUARE                            # (P, 4, 2)
+    v = c[:, None, :] + h[:, None, :] * _SQUARE                               # (P, 4, 2)
     i, j = _pairs(q.shape[1])
     d2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :]) - v[:, :, None, :]
     dirs = np.concatenate([d1, d2.reshape(len(q), -1, 2)], axis=1)
     rows = np.arange(len(q))
     k = np.argmin(dirs[..., 0] ** 2 + dirs[..., 1] ** 2, axis=1)
     n, ok = _unit(dirs[rows, k])
-    sup = n[:, 0] * c[:, 0] + n[:, 1] * c[:, 1] + h * (np.abs(n[:, 0]) + np.abs(n[:, 1]))
+    sup = n[:, 0] * c[:, 0] + n[:, 1] * c[:, 1] + h[:, 0] * np.abs(n[:, 0]) + h[:, 1] * np.abs(n[:, 1])
     low = np.minimum.reduce([q[:, t, 0] * n[:, 0] + q[:, t, 1] * n[:, 1] for t in range(q.shape[1])])
     b = sup + clearance
     hard = np.flatnonzero(~ok | (low - sup <= 1e-12))
@@ -263,7 +319,7 @@ def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) ->
     if kind == 1:
         return np.einsum("...i,...vi->...v", n, obs.pieces[idx]).max(axis=-1)
     c, h = obs.square_centers[idx], obs.square_half[idx]
-    return np.einsum("...i,...i->...", n, c) + h * (np.abs(n[..., 0]) + np.abs(n[..., 1]))
+    return np.einsum("...i,...i->...", n, c) + h[..., 0] * np.abs(n[..., 0]) + h[..., 1] * np.abs(n[..., 1])
 
 
 def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4, block: int = 2_000_000):
@@ -385,5 +441,8 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
     si, nn, bb = np.concatenate(out_s), np.concatenate(out_n), np.concatenate(out_b)
     if prune:
         gap = np.einsum("qi,qri->qr", nn, sets[si]).min(axis=1) - bb
-        si, nn, bb = _prune(si, nn, bb, np.concatenate(out_k), np.concatenate(out_i), obs, clearance, gap)
+        kinds = np.concatenate(out_k)
+        # grid rectangles come several to a set even along one wall: with them every set is pruned
+        few = 1 if np.any(kinds == 2) else 4
+        si, nn, bb = _prune(si, nn, bb, kinds, np.concatenate(out_i), obs, clearance, gap, few=few)
     return si, nn, bb
