@@ -198,10 +198,14 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
         iy = np.clip(np.floor(fy).astype(np.int64), 0, len(ys) - 2)
         tx = fx - ix
         ty = fy - iy
-        v00 = values[ix, iy]
-        v10 = values[ix + 1, iy]
-        v01 = values[ix, iy + 1]
-        v11 = values[ix + 1, iy + 1]
+        # flat gathers (values is C-contiguous, (nx_f, ny_f)): the same four samples, faster
+        flat_v = values.reshape(-1)
+        nyf = values.shape[1]
+        k = ix * nyf + iy
+        v00 = flat_v.take(k)
+        v10 = flat_v.take(k + nyf)
+        v01 = flat_v.take(k + 1)
+        v11 = flat_v.take(k + nyf + 1)
         val = (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
     if all_in:
         return np.asarray(val, dtype=float).reshape(shape)
