@@ -297,7 +297,7 @@ def test_depth_is_the_maximum_over_the_half_cell_lattice(seed):
 
 
 def test_grid_rectangles_cover_exactly_the_boundary_cells():
-    from hybridplan.geometry.separation import grid_rectangles
+    from hybridplan.geometry.squares import grid_rectangles
 
     rng = np.random.default_rng(4)
     occ = random_grid(rng, 30, 40, 0.4)

@@ -28,6 +28,7 @@ from itertools import combinations
 import numpy as np
 
 from .decompose import convex_pieces, cross2
+from .squares import grid_rectangles
 
 __all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes", "points_inside_hulls"]
 
@@ -114,58 +115,6 @@ def _cached(world, cx: float, cy: float, scale: float, extra: tuple) -> ConvexOb
     sq_c = np.concatenate(sq_c) if sq_c else np.zeros((0, 2))
     sq_h = np.concatenate(sq_h) if sq_h else np.zeros((0, 2))
     return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc), sq_c, sq_h, _tree(sq_c))
-
-
-#: longest side of a grid rectangle, in cells (it bounds the rectangles' radius in the ball queries)
-RECT_MAX_CELLS = 8
-
-
-def grid_rectangles(grid, max_cells: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The grid's boundary cells (occupied, with a free 4-neighbour) merged into rectangles.
-
-    Runs of boundary cells along each row are cut into pieces of at most ``max_cells`` cells; pieces
-    with the same columns in consecutive rows are stacked (again at most ``max_cells`` high). Every
-    rectangle is a union of occupied cells, so a convex subset of the obstacle, and every boundary
-    cell lies in one: a set separated from every rectangle is separated from every boundary cell.
-    Returns ``(centres (k, 2), half-sides (k, 2))``, metres.
-    """
-    L = int(max_cells or RECT_MAX_CELLS)
-    occ = np.pad(grid.occupied, 1, constant_values=False)
-    inner = occ[1:-1, 1:-1]
-    bnd = inner & ~(occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:])
-    ny, nx = bnd.shape
-    # horizontal runs: starts and ends of the True stretches of each row, cut every L cells
-    pad = np.zeros((ny, nx + 2), dtype=bool)
-    pad[:, 1:-1] = bnd
-    d = np.diff(pad.astype(np.int8), axis=1)
-    rs, cs = np.nonzero(d == 1)
-    _, ce = np.nonzero(d == -1)       # same row order as the starts
-    lengths = ce - cs
-    pieces = (lengths + L - 1) // L
-    row = np.repeat(rs, pieces)
-    k = np.arange(int(pieces.sum())) - np.repeat(np.cumsum(pieces) - pieces, pieces)
-    j0 = np.repeat(cs, pieces) + k * L
-    j1 = np.minimum(j0 + L, np.repeat(ce, pieces))          # exclusive
-    # stack runs with the same columns in consecutive rows (runs sorted by columns, then row)
-    order = np.lexsort((row, j1, j0))
-    row, j0, j1 = row[order], j0[order], j1[order]
-    new = np.ones(len(row), dtype=bool)
-    new[1:] = (j0[1:] != j0[:-1]) | (j1[1:] != j1[:-1]) | (row[1:] != row[:-1] + 1)
-    group = np.cumsum(new) - 1
-    first = np.flatnonzero(new)
-    height_pos = np.arange(len(row)) - first[group]
-    # cut stacks every L rows
-    new |= (height_pos % L) == 0
-    group = np.cumsum(new) - 1
-    first = np.flatnonzero(new)
-    i0 = row[first]
-    i1 = np.maximum.reduceat(row, first) + 1
-    j0, j1 = j0[first], j1[first]
-    r = grid.resolution
-    x0, y0 = grid.origin
-    centres = np.stack([x0 + 0.5 * (j0 + j1) * r, y0 + 0.5 * (i0 + i1) * r], axis=-1)
-    halves = np.stack([0.5 * (j1 - j0) * r, 0.5 * (i1 - i0) * r], axis=-1)
-    return centres.astype(float), halves.astype(float)
 
 
 def convex_obstacles(world, centre, scale: float, extra_pieces: tuple = ()) -> ConvexObstacles:

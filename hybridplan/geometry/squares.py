@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grid_line_pieces", "point_segment_distance", "point_square_distance", "segment_square_distance"]
+__all__ = ["grid_line_pieces", "grid_rectangles", "point_segment_distance", "point_square_distance",
+           "segment_box_distance", "segment_square_distance"]
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points ``p`` to the segments ``[a, b]`` (all ``(..., 2)``, broadcast), shape ``(...)``."""
@@ -19,8 +20,9 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.hypot(apx - t * abx, apy - t * aby)
 
 
-def point_square_distance(p: np.ndarray, c: np.ndarray, h: float) -> np.ndarray:
-    """Distance from points ``p`` to the closed squares of centres ``c`` and half-side ``h`` (broadcast)."""
+def point_square_distance(p: np.ndarray, c: np.ndarray, h) -> np.ndarray:
+    """Distance from points ``p`` to the closed squares of centres ``c`` and half-side ``h`` (broadcast;
+    ``h`` may also be ``(..., 2)`` half-sides of boxes)."""
     q = np.maximum(np.abs(p - c) - h, 0.0)
     return np.hypot(q[..., 0], q[..., 1])
 
@@ -28,12 +30,19 @@ def point_square_distance(p: np.ndarray, c: np.ndarray, h: float) -> np.ndarray:
 def segment_square_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, h: float) -> np.ndarray:
     """Exact distance between segments ``[pa, pb]`` and closed squares (centre ``c``, half-side ``h``).
 
-    All arguments ``(k, 2)``; returns ``(k,)``, zero where they meet (Liang-Barsky clipping). Two
-    disjoint convex polygons are nearest at a vertex of one of them, so otherwise the distance is the
-    least of the segment's ends to the square and the square's corners to the segment.
+    All arguments ``(k, 2)``; returns ``(k,)``, zero where they meet. See :func:`segment_box_distance`.
+    """
+    return segment_box_distance(pa, pb, c, np.full(np.shape(c), float(h)))
+
+
+def segment_box_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Exact distance between segments ``[pa, pb]`` and closed axis-aligned boxes (centre ``c``,
+    half-sides ``half``), all ``(k, 2)``; returns ``(k,)``, zero where they meet (Liang-Barsky
+    clipping). Two disjoint convex polygons are nearest at a vertex of one of them, so otherwise the
+    distance is the least of the segment's ends to the box and the box's corners to the segment.
     """
     d = pb - pa
-    lo, hi = c - h, c + h
+    lo, hi = c - half, c + half
     zero = d == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         t1 = (lo - pa) / d
@@ -44,10 +53,13 @@ def segment_square_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, h: fl
     t_enter = np.maximum(tmin.max(axis=-1), 0.0)
     t_exit = np.minimum(tmax.min(axis=-1), 1.0)
     hit = t_enter <= t_exit
-    dist = np.minimum(point_square_distance(pa, c, h), point_square_distance(pb, c, h))
-    corners = c[:, None, :] + np.array([[-h, -h], [h, -h], [h, h], [-h, h]])
+    dist = np.minimum(point_square_distance(pa, c, half), point_square_distance(pb, c, half))
+    corners = c[:, None, :] + half[:, None, :] * _CORNERS
     dist = np.minimum(dist, point_segment_distance(corners, pa[:, None, :], pb[:, None, :]).min(axis=1))
     return np.where(hit, 0.0, dist)
+
+
+_CORNERS = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 
 
 def grid_line_pieces(a: np.ndarray, b: np.ndarray, origin, resolution: float):
@@ -85,3 +97,52 @@ def grid_line_pieces(a: np.ndarray, b: np.ndarray, origin, resolution: float):
     # consecutive distinct parameters of one segment bound a piece
     same = (sid[1:] == sid[:-1]) & (t[1:] > t[:-1])
     return sid[:-1][same], t[:-1][same], t[1:][same]
+
+
+def grid_rectangles(grid, max_cells: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's boundary cells (occupied, with a free 4-neighbour) merged into rectangles.
+
+    Runs of boundary cells along each row are cut into pieces of at most ``max_cells`` cells; pieces
+    with the same columns in consecutive rows are stacked (again at most ``max_cells`` high). Every
+    rectangle is a union of occupied cells, so a convex subset of the obstacle, and every boundary
+    cell lies in one: a set separated from every rectangle is separated from every boundary cell.
+    Returns ``(centres (k, 2), half-sides (k, 2))``, metres. ``grid`` is read through ``occupied``,
+    ``resolution`` and ``origin``.
+    """
+    L = int(max_cells)
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    inner = occ[1:-1, 1:-1]
+    bnd = inner & ~(occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:])
+    ny, nx = bnd.shape
+    # horizontal runs: starts and ends of the True stretches of each row, cut every L cells
+    pad = np.zeros((ny, nx + 2), dtype=bool)
+    pad[:, 1:-1] = bnd
+    d = np.diff(pad.astype(np.int8), axis=1)
+    rs, cs = np.nonzero(d == 1)
+    _, ce = np.nonzero(d == -1)       # same row order as the starts
+    lengths = ce - cs
+    pieces = (lengths + L - 1) // L
+    row = np.repeat(rs, pieces)
+    k = np.arange(int(pieces.sum())) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    j0 = np.repeat(cs, pieces) + k * L
+    j1 = np.minimum(j0 + L, np.repeat(ce, pieces))          # exclusive
+    # stack runs with the same columns in consecutive rows (runs sorted by columns, then row)
+    order = np.lexsort((row, j1, j0))
+    row, j0, j1 = row[order], j0[order], j1[order]
+    new = np.ones(len(row), dtype=bool)
+    new[1:] = (j0[1:] != j0[:-1]) | (j1[1:] != j1[:-1]) | (row[1:] != row[:-1] + 1)
+    group = np.cumsum(new) - 1
+    first = np.flatnonzero(new)
+    height_pos = np.arange(len(row)) - first[group]
+    # cut stacks every L rows
+    new |= (height_pos % L) == 0
+    group = np.cumsum(new) - 1
+    first = np.flatnonzero(new)
+    i0 = row[first]
+    i1 = np.maximum.reduceat(row, first) + 1
+    j0, j1 = j0[first], j1[first]
+    r = grid.resolution
+    x0, y0 = grid.origin
+    centres = np.stack([x0 + 0.5 * (j0 + j1) * r, y0 + 0.5 * (i0 + i1) * r], axis=-1)
+    halves = np.stack([0.5 * (j1 - j0) * r, 0.5 * (i1 - i0) * r], axis=-1)
+    return centres.astype(float), halves.astype(float)
