@@ -24,7 +24,7 @@ clearance from an obstacle, a path along the bounds) counts as touching, not as 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import chain, combinations
 
 import numpy as np
 
@@ -64,14 +64,16 @@ class HullProof:
     n_hulls: int
 
 
-def _contains_obstacle(world: World, hulls: np.ndarray) -> np.ndarray:
+def _contains_obstacle(world: World, hulls: np.ndarray, need: np.ndarray | None = None) -> np.ndarray:
     """Whether an obstacle lies (partly) inside a hull without reaching its edges, ``(S,)``.
 
     Called where every hull edge keeps out of every obstacle (contact allowed): an obstacle that
     meets a hull's interior then lies wholly inside the closed hull, so one point of each obstacle
     tells. A circle's centre and a polygon's first vertex serve; of an occupancy grid, the centres of
     its boundary cells (occupied cells with a free 4-neighbour): each connected occupied region has
-    one, and every cell of a region inside the closed hull has its centre strictly inside it.
+    one, and every cell of a region inside the closed hull has its centre strictly inside it. With
+    ``need`` (bool ``(S,)``) the grids are only searched in the hulls it marks (the others fail
+    already).
     """
     out = np.zeros(len(hulls), dtype=bool)
     lo, hi = hulls.min(axis=1), hulls.max(axis=1)
@@ -82,9 +84,10 @@ def _contains_obstacle(world: World, hulls: np.ndarray) -> np.ndarray:
         inbox = np.all((pts[None, :, :] >= lo[:, None, :]) & (pts[None, :, :] <= hi[:, None, :]), axis=-1)
         s_idx, p_idx = np.nonzero(inbox)
     hs, hp = [s_idx], [pts[p_idx]]
+    sub = np.arange(len(hulls)) if need is None else np.flatnonzero(need)
     for g in world.grids:
-        gs, gp = _grid_marks(g, hulls)
-        hs.append(gs)
+        gs, gp = _grid_marks(g, hulls[sub])
+        hs.append(sub[gs])
         hp.append(gp)
     s_all, p_all = np.concatenate(hs), np.concatenate(hp)
     if len(s_all):
@@ -105,7 +108,7 @@ def _grid_marks(grid, hulls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
     if not counts.sum():
         return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
-    cells = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
+    cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
     return np.repeat(np.arange(len(hulls)), counts), grid._occ_boundary[cells]
 
 
@@ -120,7 +123,9 @@ def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None)
     d = world.segment_clearance(hulls[:, i], hulls[:, j], floor=floor).min(axis=1)
     # an obstacle point strictly inside a hull: the hull meets the obstacle's interior, whatever
     # the clearance and however small the overlap; no slack may accept it
-    d[_contains_obstacle(world, hulls)] = -np.inf
+    # (a hull already below the floor fails whatever it holds: the grids need not be searched there)
+    need = None if floor is None else d >= floor
+    d[_contains_obstacle(world, hulls, need)] = -np.inf
     return d
 
 

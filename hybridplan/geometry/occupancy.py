@@ -36,6 +36,7 @@ import math
 import struct
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from itertools import chain
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -350,7 +351,7 @@ class OccupancyGrid:
             lists = self._occ_tree.query_ball_point(pm[free], radius, return_sorted=False)
             counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
             if counts.sum():
-                cells = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
+                cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
                 owner = np.repeat(free, counts)
                 dist = segment_square_distance(pa[owner], pb[owner], self._occ_boundary[cells], h)
                 np.minimum.at(piece, owner, dist)
