@@ -373,6 +373,17 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
             continue
         s_idx = np.repeat(np.arange(len(sets)), counts)
         o_idx = np.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+        if kind == 2:
+            # the plane below leaves a set at least the distance from its bounding box to the
+            # rectangle, less the clearance, of slack: rectangles that far (with a margin for
+            # rounding) would be dropped below, so they are not measured
+            lo_s, hi_s = sets.min(axis=1)[s_idx], sets.max(axis=1)[s_idx]
+            c, hh = obs.square_centers[o_idx], obs.square_half[o_idx]
+            gx = np.maximum(0.0, np.maximum(lo_s - (c + hh), (c - hh) - hi_s))
+            keep = np.hypot(gx[:, 0], gx[:, 1]) - clearance < reach * (1.0 + 1e-9) + 1e-12
+            s_idx, o_idx = s_idx[keep], o_idx[keep]
+            if not len(s_idx):
+                continue
         n, b = fn(sets, obs, s_idx, o_idx, clearance)
         if kind == 2:
             # grid squares come by the thousand along walls: a square plane that leaves every point
