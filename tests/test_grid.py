@@ -215,6 +215,76 @@ def test_map_images_through_pillow(tmp_path):
         assert im.mode == "L" and np.asarray(im).tolist() == [[254, 254, 0], [254, 0, 254], [0, 254, 254]]
 
 
+def test_plain_map_yaml_reads_as_pyyaml_does():
+    # the fast path for the common map YAML gives PyYAML's dict (types included) or steps aside
+    import yaml
+
+    from hybridplan.io.maps import _map_loader, _plain_yaml
+
+    cases = ["a: 1e-2", "a: 1.5e3", "a: 1.", "a: 01.5", "a: -0", "a: 007", "a: .5", "a: -.5", "a: yes",
+             "a: [1, 2.5, 3e-1]", "a: x.png", "a: 2001-12-14", "a: 1_000", "a: 0x1f", "a: ~", "a: [a, 1]",
+             "a: 1:30", "a: -1.5E+3", "a: 'q'", "a: 1 # c", "a:1", "a: b\na: c", " a: 1", "a: Off", "a: []",
+             "image: m.pgm\nnegate: 1\n\nmode: raw  \norigin: [-1.0, 2, 0.0]"]
+    fast = 0
+    for text in cases:
+        got = _plain_yaml(text)
+        if got is None:
+            continue
+        fast += 1
+        want = yaml.load(text, Loader=_map_loader())
+        assert got == want and all(type(got[k]) is type(want[k]) for k in got), text
+    assert fast >= 8
+
+
+def test_plain_png_decodes_as_pillow_does(tmp_path):
+    # grey PNGs with rows filtered None, Sub or Up are decoded without Pillow, to the same pixels;
+    # other filters (and anything else) are left to Pillow
+    import struct
+    import zlib
+
+    from PIL import Image
+
+    from hybridplan.io.maps import _plain_png, write_png
+
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, size=(23, 31)).astype(np.uint8)
+    rows = []
+    for i, row in enumerate(img):
+        kind = i % 3
+        if kind == 1:
+            f = np.diff(row.astype(np.int16), prepend=0).astype(np.uint8)
+        elif kind == 2 and i:
+            f = (row.astype(np.int16) - img[i - 1]).astype(np.uint8)
+        else:
+            kind, f = 0, row
+        rows.append(bytes([kind]) + f.tobytes())
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 31, 23, 8, 0, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(b"".join(rows))) + chunk(b"IEND", b""))
+    path = tmp_path / "f.png"
+    path.write_bytes(png)
+    with Image.open(path) as im:
+        np.testing.assert_array_equal(np.asarray(im), img)
+    np.testing.assert_array_equal(_plain_png(path), img)
+    # a corrupt checksum, an RGB image: Pillow's job
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(png[:40] + bytes([png[40] ^ 1]) + png[41:])
+    assert _plain_png(bad) is None
+    Image.fromarray(np.stack([img] * 3, axis=-1)).save(tmp_path / "rgb.png")
+    assert _plain_png(tmp_path / "rgb.png") is None
+    # what write_png (Pillow) writes reads back either way to the same pixels
+    write_png(tmp_path / "w.png", img)
+    got = _plain_png(tmp_path / "w.png")
+    assert got is None or np.array_equal(got, img)
+    for name in example_map_names():
+        p = Path(hp.__file__).parent / "maps" / f"{name}.png"
+        with Image.open(p) as im:
+            np.testing.assert_array_equal(_plain_png(p), np.asarray(im))
+
+
 def test_parse_map_yaml():
     """PyYAML with map_server's reading of numbers; bad documents name the key and the line."""
     d = parse_map_yaml("image: m.pgm  # comment\nresolution: 5e-2\norigin: [-1, 2.5, 0]\nnegate: 0\n", "k")
