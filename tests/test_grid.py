@@ -440,6 +440,27 @@ def test_segment_distance_exact_and_consistent_with_dense_sampling(seed):
     assert w.polyline_clearance(a[:5]) == pytest.approx(float(np.min(g.segment_distance(a[:4], a[1:5]))))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_segments_clear_gives_the_measured_answer(seed):
+    # the threshold test the lattice search uses: bounds where they settle it, else the exact distance
+    from hybridplan.geometry.distance_field import segments_clear
+
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, 20, 25, 0.2)
+    res, origin = 0.2, (0.5, -1.0)
+    g = OccupancyGrid(occ, res, origin)
+    x0, y0, x1, y1 = g.extent
+    a = rng.uniform([x0 - 1, y0 - 1], [x1 + 1, y1 + 1], size=(3000, 2))
+    b = a + rng.normal(0.0, 1.0, size=(3000, 2)) * rng.choice([0.05, 0.5, 3.0], size=(3000, 1))
+    need = rng.choice([-0.05, 0.0, 0.02, 0.1, 0.3, 0.6], size=3000)
+    d = g.segment_distance(a, b)
+    np.testing.assert_array_equal(segments_clear(g, a, b, need), d >= need)
+    # with a positive floor, segments meeting the cells read 0 (below it), the others exactly
+    f = g.segment_distance(a, b, floor=0.1)
+    np.testing.assert_array_equal(f[d > 0], d[d > 0])
+    assert np.all(f[d <= 0] == 0.0)
+
+
 def test_smooth_field_error_bound_and_casadi_layout():
     rng = np.random.default_rng(3)
     occ = random_grid(rng, 30, 40, 0.15)

@@ -29,7 +29,8 @@ from .squares import point_square_distance
 # imported: that module imports this one)
 
 __all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
-           "smooth_distance", "inner_transform", "outer_transform", "depth", "distance_bounds"]
+           "smooth_distance", "inner_transform", "outer_transform", "depth", "distance_bounds", "segment_pieces",
+           "segments_clear"]
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -343,3 +344,53 @@ def depth(grid: "OccupancyGrid") -> float:
         best = max(best, float(-grid.signed_distance(pts[k:stop]).min()))
         k, batch = stop, 4 * batch
     return float(max(h, best))
+
+
+def segment_pieces(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray):
+    """Segments ``[a, b]`` ``(n, 2)`` cut into pieces of at most 4 cells that tile them exactly.
+
+    Returns ``(pa, pb, pm, seg_of, first, last)``: the pieces' ends and midpoints ``(P, 2)``, the
+    segment of each piece, the first piece of each segment, and whether a piece is its segment's last.
+    """
+    n = len(a)
+    seg_len = np.hypot(*(b - a).T)
+    n_pieces = np.maximum(1, np.ceil(seg_len / (4.0 * grid.resolution))).astype(np.int64)
+    seg_of = np.repeat(np.arange(n), n_pieces)
+    first = np.concatenate([[0], np.cumsum(n_pieces)[:-1]])
+    k = np.arange(len(seg_of)) - first[seg_of]
+    step = (b - a)[seg_of] / n_pieces[seg_of, None]
+    pa = a[seg_of] + k[:, None] * step
+    # the pieces tile the segment exactly: each ends where the next starts
+    last = k == n_pieces[seg_of] - 1
+    pb = np.empty_like(pa)
+    pb[:-1] = pa[1:]
+    pb[last] = b[seg_of[last]]
+    return pa, pb, 0.5 * (pa + pb), seg_of, first, last
+
+
+def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need: np.ndarray) -> np.ndarray:
+    """Whether ``grid.segment_distance(a, b) >= need`` for segments ``(n, 2)`` (``need`` broadcast), ``(n,)``.
+
+    The same answer as measuring them: a segment whose pieces' table lower bounds
+    (:func:`distance_bounds`, minus the half-length) all reach ``need`` passes, one with a point whose
+    upper bound is below it fails, and only the others are measured exactly.
+    """
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
+    need = np.broadcast_to(np.asarray(need, dtype=float), (len(a),))
+    out = np.zeros(len(a), dtype=bool)
+    if not len(a):
+        return out
+    pa, pb, pm, seg_of, first, last = segment_pieces(grid, a, b)
+    lo, hi = distance_bounds(grid, np.concatenate([pa, pb, pm]))
+    P = len(pa)
+    half = 0.5 * np.hypot(*(pb - pa).T)
+    seg_lo = np.minimum.reduceat(lo[2 * P:] - half, first)
+    seg_hi = np.minimum.reduceat(np.minimum(np.minimum(hi[:P], hi[P:2 * P]), hi[2 * P:]), first)
+    out[seg_lo >= need] = True
+    todo = np.flatnonzero((seg_lo < need) & (seg_hi >= need))
+    if len(todo):
+        # a positive need: contact or entry is below it, whatever its depth
+        floor = float(need[todo].min())
+        out[todo] = grid.segment_distance(a[todo], b[todo], floor=floor if floor > 0 else None) >= need[todo]
+    return out

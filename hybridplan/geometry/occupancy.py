@@ -291,7 +291,7 @@ class OccupancyGrid:
             out[in_idx] = -self._nearest_square(flat[in_idx], self._free_tree, self._free_boundary)
         return out.reshape(shape)
 
-    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def segment_distance(self, a: np.ndarray, b: np.ndarray, *, floor: float | None = None) -> np.ndarray:
         """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``, metres.
 
         A segment that meets occupied cells without entering the interior of their union (it
@@ -306,6 +306,8 @@ class OccupancyGrid:
         ``u``. Only pieces whose lower bound is below ``U`` can hold the minimum; such a piece (midpoint
         ``m``, half-length ``l``) can only be nearer than ``min(u, U)`` to boundary cells whose centre is
         within ``min(u, U) + l + h sqrt(2)`` of ``m`` (a ball query of the KD-tree), measured exactly.
+        With ``floor > 0`` a segment that meets the cells gets 0 (known to be below ``floor``; the
+        contact-or-depth test is skipped); every other value is exact.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -319,19 +321,7 @@ class OccupancyGrid:
             return np.zeros(shape)
         res = self.resolution
         h = 0.5 * res
-        seg_len = np.hypot(*(b - a).T)
-        n_pieces = np.maximum(1, np.ceil(seg_len / (4.0 * res))).astype(np.int64)
-        seg_of = np.repeat(np.arange(n), n_pieces)
-        first = np.concatenate([[0], np.cumsum(n_pieces)[:-1]])
-        k = np.arange(len(seg_of)) - first[seg_of]
-        step = (b - a)[seg_of] / n_pieces[seg_of, None]
-        pa = a[seg_of] + k[:, None] * step
-        # the pieces tile the segment exactly: each ends where the next starts
-        last = k == n_pieces[seg_of] - 1
-        pb = np.empty_like(pa)
-        pb[:-1] = pa[1:]
-        pb[last] = b[seg_of[last]]
-        pm = 0.5 * (pa + pb)
+        pa, pb, pm, seg_of, first, last = _df.segment_pieces(self, a, b)
         P = len(pa)
         lo, hi = _df.distance_bounds(self, np.concatenate([pa, b, pm]))
         hi_b = np.empty(P)
@@ -358,7 +348,7 @@ class OccupancyGrid:
         seg = np.minimum.reduceat(piece, first)
         bad = np.flatnonzero(seg <= 0.0)
         if len(bad):
-            seg[bad] = self._crossing_depth(a[bad], b[bad])
+            seg[bad] = 0.0 if floor is not None and floor > 0 else self._crossing_depth(a[bad], b[bad])
         return seg.reshape(shape)
 
     def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

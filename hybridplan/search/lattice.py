@@ -48,7 +48,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..geometry.distance_field import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR
+from ..geometry.distance_field import SMOOTH_CENTRE_ERROR, SMOOTH_LINEAR_ERROR, segments_clear
 from ..geometry.occupancy import OccupancyGrid
 from ..scenario import Scenario
 from ..world import World
@@ -211,6 +211,20 @@ def _edges(free: np.ndarray, c: float):
     return np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
 
 
+def _clear(world: World, a: np.ndarray, b: np.ndarray, need) -> np.ndarray:
+    """``world.segment_clearance(a, b) >= need`` for segments ``(n, 2)``: the same answer, on worlds
+    of grids decided by their table bounds where those settle it
+    (:func:`~hybridplan.geometry.distance_field.segments_clear`)."""
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
+    if world.grids and len(world.grids) == len(world.obstacles):
+        ok = np.ones(len(a), dtype=bool)
+        for g in world.grids:
+            ok &= segments_clear(g, a, b, need)
+        return ok
+    return world.segment_clearance(a, b) >= need
+
+
 def _connect(world: World, point: np.ndarray, clearance: float, free: np.ndarray, xs, ys, c, ax, ay):
     """Free nodes near ``point`` reachable by a straight segment of exact clearance ``>= clearance``.
 
@@ -229,7 +243,7 @@ def _connect(world: World, point: np.ndarray, clearance: float, free: np.ndarray
         if not len(ii):
             continue
         pts = np.stack([xs[jj], ys[ii]], axis=1)
-        ok = world.segment_clearance(np.broadcast_to(point, pts.shape), pts) >= clearance - tol
+        ok = _clear(world, np.broadcast_to(point, pts.shape), pts, clearance - tol)
         if np.any(ok):
             return (ii[ok] * nx + jj[ok]), np.linalg.norm(pts[ok] - point, axis=1)
     return np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -248,8 +262,7 @@ def shortcut_polyline(world: World, pts: np.ndarray, required: np.ndarray) -> np
         return pts.copy()
 
     def ok(i: int, js: np.ndarray) -> np.ndarray:
-        d = world.segment_clearance(np.broadcast_to(pts[i], (len(js), 2)), pts[js])
-        return d >= np.minimum(required[i], required[js])
+        return _clear(world, np.broadcast_to(pts[i], (len(js), 2)), pts[js], np.minimum(required[i], required[js]))
 
     keep = [0]
     i = 0
@@ -424,7 +437,7 @@ def grid_search(
     rows = [ei, np.full(len(si), S), np.full(len(gi), G)]
     cols = [ej, si, gi]
     wts = [ew, sw, gw]
-    direct = float(world.segment_clearance(start, goal)) >= clr - tol
+    direct = bool(_clear(world, start[None], goal[None], clr - tol)[0])
     if direct:
         rows.append(np.array([S]))
         cols.append(np.array([G]))
