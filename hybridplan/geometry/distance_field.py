@@ -320,13 +320,15 @@ def depth(grid: "OccupancyGrid") -> float:
     # a lower bound from the deepest centres; a cell whose centre bound D - h plus h sqrt2 (its
     # farthest lattice point) does not exceed it holds no deeper lattice point
     w = d.shape[1]
-    top = cand[np.argsort(-flat[cand], kind="stable")[:256]]
-    lower = float(-grid.signed_distance(grid.cell_centers(top // w - 1, top % w - 1)).min())
+    steps = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
+    offsets = h * np.array(steps, dtype=float)
+    top = cand[np.argsort(-flat[cand], kind="stable")[:128]]
+    top_pts = (grid.cell_centers(top // w - 1, top % w - 1)[:, None, :] + offsets).reshape(-1, 2)
+    lower = float(-grid.signed_distance(top_pts).min())
     cand = cand[flat[cand] * r - h + h * _SQRT2 > lower - 1e-9 * h]
     rows, cols = cand // w, cand % w
     centres = grid.cell_centers(rows - 1, cols - 1)
-    steps = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
-    pts = (centres[:, None, :] + h * np.array(steps, dtype=float)).reshape(-1, 2)
+    pts = (centres[:, None, :] + offsets).reshape(-1, 2)
     # -signed_distance <= the distance to any free square (and <= 0 outside the occupied cells)
     ub = np.full((len(rows), len(steps)), np.inf)
     for k, (sx, sy) in enumerate(steps):
