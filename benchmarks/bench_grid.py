@@ -7,15 +7,24 @@ For each map one warm-up plan builds the NLP and the field (reported as "first p
 hybrid's median time, at least 0.5 s, per seed. Reported: median time, median length and the share
 of certified paths.
 
+``--examples`` instead times the default method on the example maps (field, office, warehouse):
+the first plan in a fresh process (import, load, first plan; wall and CPU seconds, the median of
+``--repeats`` processes) and later plans on the loaded map (seeds 1, 2, 3; median), with the
+certified length of seed 0 and the stage times.
+
 Usage::
 
     PYTHONPATH=. python benchmarks/bench_grid.py [--repeats 5]
+    PYTHONPATH=. python benchmarks/bench_grid.py --examples [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -91,11 +100,45 @@ def run(repeats: int) -> str:
     return "\n".join(lines)
 
 
+_FIRST = """
+import json, sys, time
+w0, c0 = time.perf_counter(), time.process_time()
+import hybridplan as hp
+from hybridplan.datasets.example_maps import load_example
+scen = load_example(sys.argv[1])
+r = hp.plan(scen)
+w1, c1 = time.perf_counter(), time.process_time()
+later, cpu = [], []
+for seed in (1, 2, 3):
+    a, b = time.perf_counter(), time.process_time()
+    hp.plan(scen, seed=seed)
+    later.append(time.perf_counter() - a)
+    cpu.append(time.process_time() - b)
+print(json.dumps({"first": w1 - w0, "first_cpu": c1 - c0, "later": later, "later_cpu": cpu, "length": r.length,
+                  "feasible": r.feasible, "timings": r.timings}))
+"""
+
+
+def run_examples(repeats: int) -> str:
+    """Fresh-process first plans and warm later plans of ``hybrid`` on the example maps."""
+    lines = ["| map | first plan (s) | first plan CPU (s) | later plans (ms, median of seeds 1-3) | later CPU (ms) "
+             "| length seed 0 (m) | certified |", "|---|---|---|---|---|---|---|"]
+    for name in ("field", "office", "warehouse"):
+        rows = [json.loads(subprocess.run([sys.executable, "-c", _FIRST, name], check=True, capture_output=True,
+                                          text=True).stdout.splitlines()[-1]) for _ in range(repeats)]
+        med = statistics.median
+        lines.append(f"| {name} | {med(r['first'] for r in rows):.3f} | {med(r['first_cpu'] for r in rows):.3f} | "
+                     f"{1000 * med(med(r['later']) for r in rows):.0f} | {1000 * med(med(r['later_cpu']) for r in rows):.0f} | "
+                     f"{rows[0]['length']:.6f} | {rows[0]['feasible']} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--examples", action="store_true", help="the example maps: first and later plans of hybrid")
     args = ap.parse_args()
-    print(run(args.repeats))
+    print(run_examples(args.repeats) if args.examples else run(args.repeats))
 
 
 if __name__ == "__main__":
