@@ -370,29 +370,53 @@ def segment_pieces(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray):
     return pa, pb, 0.5 * (pa + pb), seg_of, first, last
 
 
-def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need: np.ndarray) -> np.ndarray:
+def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need) -> np.ndarray:
     """Whether ``grid.segment_distance(a, b) >= need`` for segments ``(n, 2)`` (``need`` broadcast), ``(n,)``.
 
-    The same answer as measuring them: a segment whose pieces' table lower bounds
-    (:func:`distance_bounds`, minus the half-length) all reach ``need`` passes, one with a point whose
-    upper bound is below it fails, and only the others are measured exactly.
+    The same answer as measuring them. The segments are cut into the pieces of
+    :func:`segment_pieces`; with the table bounds of :func:`distance_bounds`, a segment with a
+    point whose upper bound is below ``need`` fails, and a piece whose midpoint's lower bound less
+    its half-length reaches ``need`` passes. The other pieces (of segments still open, ``need > 0``)
+    fail exactly when a boundary square lies nearer than ``need``: its centre is then within
+    ``need + l + h sqrt 2`` of the midpoint (a ball query), and the segment-to-square distance is
+    exact (0 where they meet, so entering the cells fails too). Segments with ``need <= 0`` are
+    measured by ``segment_distance``.
     """
+    from .squares import segment_square_distance
+
     a = np.asarray(a, dtype=float).reshape(-1, 2)
     b = np.asarray(b, dtype=float).reshape(-1, 2)
-    need = np.broadcast_to(np.asarray(need, dtype=float), (len(a),))
-    out = np.zeros(len(a), dtype=bool)
-    if not len(a):
+    need = np.array(np.broadcast_to(np.asarray(need, dtype=float), (len(a),)))
+    out = np.ones(len(a), dtype=bool)
+    if not len(a) or grid._occ_tree is None:
         return out
     pa, pb, pm, seg_of, first, last = segment_pieces(grid, a, b)
-    lo, hi = distance_bounds(grid, np.concatenate([pa, pb, pm]))
-    P = len(pa)
+    P, n = len(pa), len(a)
+    lo, hi = distance_bounds(grid, np.concatenate([pa, b, pm]))
+    hi_b = np.empty(P)
+    hi_b[:-1] = hi[1:P]
+    hi_b[last] = hi[P:P + n]
+    ub = np.minimum(np.minimum(hi[:P], hi_b), hi[P + n:])
     half = 0.5 * np.hypot(*(pb - pa).T)
-    seg_lo = np.minimum.reduceat(lo[2 * P:] - half, first)
-    seg_hi = np.minimum.reduceat(np.minimum(np.minimum(hi[:P], hi[P:2 * P]), hi[2 * P:]), first)
-    out[seg_lo >= need] = True
-    todo = np.flatnonzero((seg_lo < need) & (seg_hi >= need))
-    if len(todo):
-        # a positive need: contact or entry is below it, whatever its depth
-        floor = float(need[todo].min())
-        out[todo] = grid.segment_distance(a[todo], b[todo], floor=floor if floor > 0 else None) >= need[todo]
+    out &= np.minimum.reduceat(ub, first) >= need
+    lean = need <= 0.0
+    if np.any(lean & out):
+        # no positive margin: the sign of the depth decides, as segment_distance has it
+        k = np.flatnonzero(lean & out)
+        out[k] = grid.segment_distance(a[k], b[k]) >= need[k]
+    open_piece = np.flatnonzero(out[seg_of] & ~lean[seg_of] & (lo[P + n:] - half < need[seg_of]))
+    if len(open_piece):
+        h = 0.5 * grid.resolution
+        nd = need[seg_of[open_piece]]
+        radius = nd + half[open_piece] + h * _SQRT2 + 1e-9 * grid.resolution
+        lists = grid._occ_tree.query_ball_point(pm[open_piece], radius, return_sorted=False)
+        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+        if counts.sum():
+            from itertools import chain
+
+            cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
+            owner = np.repeat(open_piece, counts)
+            dist = segment_square_distance(pa[owner], pb[owner], grid._occ_boundary[cells], h)
+            near = dist < need[seg_of[owner]]
+            out[seg_of[owner[near]]] = False
     return out
