@@ -120,7 +120,15 @@ def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None)
     i, j = np.array(list(combinations(range(m), 2))).T
     if not world.obstacles:
         return np.full(len(hulls), np.inf)
-    d = world.segment_clearance(hulls[:, i], hulls[:, j], floor=floor).min(axis=1)
+    if len(world.grids) == 1 == len(world.obstacles):
+        # one grid: only each hull's least segment distance is wanted, which prunes more, and with
+        # a positive floor a segment meeting the cells is known to fail without its depth
+        grid = world.grids[0]
+        grp = np.repeat(np.arange(len(hulls)), len(i))
+        d = grid.segment_distance(hulls[:, i].reshape(-1, 2), hulls[:, j].reshape(-1, 2), floor=floor,
+                                  groups=grp).reshape(len(hulls), len(i)).min(axis=1)
+    else:
+        d = world.segment_clearance(hulls[:, i], hulls[:, j], floor=floor).min(axis=1)
     # an obstacle point strictly inside a hull: the hull meets the obstacle's interior, whatever
     # the clearance and however small the overlap; no slack may accept it
     # (a hull already below the floor fails whatever it holds: the grids need not be searched there)

@@ -459,6 +459,15 @@ def test_segments_clear_gives_the_measured_answer(seed):
     f = g.segment_distance(a, b, floor=0.1)
     np.testing.assert_array_equal(f[d > 0], d[d > 0])
     assert np.all(f[d <= 0] == 0.0)
+    # with groups each group's least value is exact and no value is below it
+    grp = rng.integers(0, 300, size=3000)
+    gv = g.segment_distance(a, b, groups=grp)
+    least = np.full(300, np.inf)
+    np.minimum.at(least, grp, d)
+    got = np.full(300, np.inf)
+    np.minimum.at(got, grp, gv)
+    np.testing.assert_array_equal(got, least)
+    assert np.all(gv >= least[grp])
 
 
 def test_smooth_field_error_bound_and_casadi_layout():

@@ -291,7 +291,8 @@ class OccupancyGrid:
             out[in_idx] = -self._nearest_square(flat[in_idx], self._free_tree, self._free_boundary)
         return out.reshape(shape)
 
-    def segment_distance(self, a: np.ndarray, b: np.ndarray, *, floor: float | None = None) -> np.ndarray:
+    def segment_distance(self, a: np.ndarray, b: np.ndarray, *, floor: float | None = None,
+                         groups: np.ndarray | None = None) -> np.ndarray:
         """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``, metres.
 
         A segment that meets occupied cells without entering the interior of their union (it
@@ -307,7 +308,9 @@ class OccupancyGrid:
         ``m``, half-length ``l``) can only be nearer than ``min(u, U)`` to boundary cells whose centre is
         within ``min(u, U) + l + h sqrt(2)`` of ``m`` (a ball query of the KD-tree), measured exactly.
         With ``floor > 0`` a segment that meets the cells gets 0 (known to be below ``floor``; the
-        contact-or-depth test is skipped); every other value is exact.
+        contact-or-depth test is skipped); every other value is exact. With ``groups`` (ints, one
+        per segment) only each group's least value is wanted: it is exact (and so is every value
+        that is its group's least); the others are upper bounds no smaller than it.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -331,6 +334,11 @@ class OccupancyGrid:
         half = 0.5 * np.hypot(*(pb - pa).T)
         lb = lo[P + n:] - half
         seg_ub = np.minimum.reduceat(ub, first)
+        if groups is not None:
+            grp = np.asarray(groups, dtype=np.int64).reshape(-1)
+            least = np.full(int(grp.max(initial=0)) + 1, np.inf)
+            np.minimum.at(least, grp, seg_ub)
+            seg_ub = np.minimum(seg_ub, least[grp])
         piece = ub.copy()
         # a segment whose bound is <= 0 meets the cells: the contact-or-depth test below decides
         su = seg_ub[seg_of]
