@@ -338,7 +338,8 @@ class OccupancyGrid:
             grp = np.asarray(groups, dtype=np.int64).reshape(-1)
             least = np.full(int(grp.max(initial=0)) + 1, np.inf)
             np.minimum.at(least, grp, seg_ub)
-            seg_ub = np.minimum(seg_ub, least[grp])
+            # only a positive bound prunes: a segment that may meet the cells must get its own depth
+            seg_ub = np.where(least[grp] > 0.0, np.minimum(seg_ub, least[grp]), seg_ub)
         piece = ub.copy()
         # a segment whose bound is <= 0 meets the cells: the contact-or-depth test below decides
         su = seg_ub[seg_of]
