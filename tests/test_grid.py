@@ -215,6 +215,76 @@ def test_map_images_through_pillow(tmp_path):
         assert im.mode == "L" and np.asarray(im).tolist() == [[254, 254, 0], [254, 0, 254], [0, 254, 254]]
 
 
+def test_plain_map_yaml_reads_as_pyyaml_does():
+    # the fast path for the common map YAML gives PyYAML's dict (types included) or steps aside
+    import yaml
+
+    from hybridplan.io.maps import _map_loader, _plain_yaml
+
+    cases = ["a: 1e-2", "a: 1.5e3", "a: 1.", "a: 01.5", "a: -0", "a: 007", "a: .5", "a: -.5", "a: yes",
+             "a: [1, 2.5, 3e-1]", "a: x.png", "a: 2001-12-14", "a: 1_000", "a: 0x1f", "a: ~", "a: [a, 1]",
+             "a: 1:30", "a: -1.5E+3", "a: 'q'", "a: 1 # c", "a:1", "a: b\na: c", " a: 1", "a: Off", "a: []",
+             "image: m.pgm\nnegate: 1\n\nmode: raw  \norigin: [-1.0, 2, 0.0]"]
+    fast = 0
+    for text in cases:
+        got = _plain_yaml(text)
+        if got is None:
+            continue
+        fast += 1
+        want = yaml.load(text, Loader=_map_loader())
+        assert got == want and all(type(got[k]) is type(want[k]) for k in got), text
+    assert fast >= 8
+
+
+def test_plain_png_decodes_as_pillow_does(tmp_path):
+    # grey PNGs with rows filtered None, Sub or Up are decoded without Pillow, to the same pixels;
+    # other filters (and anything else) are left to Pillow
+    import struct
+    import zlib
+
+    from PIL import Image
+
+    from hybridplan.io.maps import _plain_png, write_png
+
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, size=(23, 31)).astype(np.uint8)
+    rows = []
+    for i, row in enumerate(img):
+        kind = i % 3
+        if kind == 1:
+            f = np.diff(row.astype(np.int16), prepend=0).astype(np.uint8)
+        elif kind == 2 and i:
+            f = (row.astype(np.int16) - img[i - 1]).astype(np.uint8)
+        else:
+            kind, f = 0, row
+        rows.append(bytes([kind]) + f.tobytes())
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 31, 23, 8, 0, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(b"".join(rows))) + chunk(b"IEND", b""))
+    path = tmp_path / "f.png"
+    path.write_bytes(png)
+    with Image.open(path) as im:
+        np.testing.assert_array_equal(np.asarray(im), img)
+    np.testing.assert_array_equal(_plain_png(path), img)
+    # a corrupt checksum, an RGB image: Pillow's job
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(png[:40] + bytes([png[40] ^ 1]) + png[41:])
+    assert _plain_png(bad) is None
+    Image.fromarray(np.stack([img] * 3, axis=-1)).save(tmp_path / "rgb.png")
+    assert _plain_png(tmp_path / "rgb.png") is None
+    # what write_png (Pillow) writes reads back either way to the same pixels
+    write_png(tmp_path / "w.png", img)
+    got = _plain_png(tmp_path / "w.png")
+    assert got is None or np.array_equal(got, img)
+    for name in example_map_names():
+        p = Path(hp.__file__).parent / "maps" / f"{name}.png"
+        with Image.open(p) as im:
+            np.testing.assert_array_equal(_plain_png(p), np.asarray(im))
+
+
 def test_parse_map_yaml():
     """PyYAML with map_server's reading of numbers; bad documents name the key and the line."""
     d = parse_map_yaml("image: m.pgm  # comment\nresolution: 5e-2\norigin: [-1, 2.5, 0]\nnegate: 0\n", "k")
@@ -257,6 +327,65 @@ def test_signed_distance_matches_brute_force(seed):
     assert g.depth >= -want.min() - res / (2 * math.sqrt(2)) - 1e-12
     assert g.depth <= -ref_sd(rng.uniform([x0, y0], [x1, y1], size=(2000, 2)), occ, res, origin).min() + res
     assert g.depth >= 1.5 * res - 1e-12
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_distance_bounds_bracket_the_exact_distance(seed):
+    # the table bounds that let the segment distance skip pieces: proved, and within ~2 cells
+    from hybridplan.geometry.distance_field import distance_bounds
+
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng)
+    res, origin = 0.3, (-1.2, 0.7)
+    g = OccupancyGrid(occ, res, origin)
+    x0, y0, x1, y1 = g.extent
+    pts = rng.uniform([x0 - 3, y0 - 3], [x1 + 3, y1 + 3], size=(4000, 2))
+    cx = x0 + res * rng.integers(-2, occ.shape[1] + 3, 300)
+    cy = y0 + res * rng.integers(-2, occ.shape[0] + 3, 300)
+    pts = np.concatenate([pts, np.stack([cx, cy], 1), np.stack([cx, cy + 0.5 * res], 1)])
+    lo, hi = distance_bounds(g, pts)
+    want = ref_sd(pts, occ, res, origin)
+    assert np.all(lo <= want + 1e-12) and np.all(want <= hi + 1e-12)
+    # outside the cells (where the segment distance uses them) they are within two cells
+    near = np.all((pts >= [x0 - res, y0 - res]) & (pts <= [x1 + res, y1 + res]), axis=1) & (want > 0)
+    assert near.sum() > 500 and np.all((hi - lo)[near] <= 2.0 * res)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_depth_is_the_maximum_over_the_half_cell_lattice(seed):
+    # the pruned search gives exactly the maximum of the exact inner distance over the half-cell
+    # lattice of every occupied cell (measured here by brute force)
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, 12, 15, 0.5)
+    occ[6:11, 2:9] = True
+    res, origin = 0.25, (0.4, -0.3)
+    g = OccupancyGrid(occ, res, origin)
+    h = res / 2
+    centres = squares_of(occ, res, origin)
+    lattice = (centres[:, None, :] + h * np.array([[i, j] for i in (-1, 0, 1) for j in (-1, 0, 1)])).reshape(-1, 2)
+    assert g.depth == pytest.approx(max(h, float(-ref_sd(lattice, occ, res, origin).min())), abs=1e-12)
+
+
+def test_grid_rectangles_cover_exactly_the_boundary_cells():
+    from hybridplan.geometry.squares import grid_rectangles
+
+    rng = np.random.default_rng(4)
+    occ = random_grid(rng, 30, 40, 0.4)
+    occ[5:20, 10:35] = True
+    res, origin = 0.2, (1.0, -2.0)
+    g = OccupancyGrid(occ, res, origin)
+    c, half = grid_rectangles(g, max_cells=5)
+    assert np.all(half > 0) and np.all(half <= 2.5 * res + 1e-12)
+    cover = np.zeros(occ.shape, dtype=int)
+    for (x, y), (hx, hy) in zip(c, half):
+        j0, j1 = round((x - hx - origin[0]) / res), round((x + hx - origin[0]) / res)
+        i0, i1 = round((y - hy - origin[1]) / res), round((y + hy - origin[1]) / res)
+        cover[i0:i1, j0:j1] += 1
+    pad = np.pad(occ, 1)
+    boundary = occ & ~(pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:])
+    # each boundary cell in exactly one rectangle, nothing else covered (all rectangles occupied)
+    np.testing.assert_array_equal(cover, boundary.astype(int))
+    assert len(c) < boundary.sum()
 
 
 def test_segment_distance_hand_case():
@@ -309,6 +438,36 @@ def test_segment_distance_exact_and_consistent_with_dense_sampling(seed):
     w = World((x0 - 2, y0 - 2, x1 + 2, y1 + 2), (g,))
     np.testing.assert_allclose(w.segment_clearance(a, b), got)
     assert w.polyline_clearance(a[:5]) == pytest.approx(float(np.min(g.segment_distance(a[:4], a[1:5]))))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_segments_clear_gives_the_measured_answer(seed):
+    # the threshold test the lattice search uses: bounds where they settle it, else the exact distance
+    from hybridplan.geometry.distance_field import segments_clear
+
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, 20, 25, 0.2)
+    res, origin = 0.2, (0.5, -1.0)
+    g = OccupancyGrid(occ, res, origin)
+    x0, y0, x1, y1 = g.extent
+    a = rng.uniform([x0 - 1, y0 - 1], [x1 + 1, y1 + 1], size=(3000, 2))
+    b = a + rng.normal(0.0, 1.0, size=(3000, 2)) * rng.choice([0.05, 0.5, 3.0], size=(3000, 1))
+    need = rng.choice([-0.05, 0.0, 0.02, 0.1, 0.3, 0.6], size=3000)
+    d = g.segment_distance(a, b)
+    np.testing.assert_array_equal(segments_clear(g, a, b, need), d >= need)
+    # with a positive floor, segments meeting the cells read 0 (below it), the others exactly
+    f = g.segment_distance(a, b, floor=0.1)
+    np.testing.assert_array_equal(f[d > 0], d[d > 0])
+    assert np.all(f[d <= 0] == 0.0)
+    # with groups each group's least value is exact and no value is below it
+    grp = rng.integers(0, 300, size=3000)
+    gv = g.segment_distance(a, b, groups=grp)
+    least = np.full(300, np.inf)
+    np.minimum.at(least, grp, d)
+    got = np.full(300, np.inf)
+    np.minimum.at(got, grp, gv)
+    np.testing.assert_array_equal(got, least)
+    assert np.all(gv >= least[grp])
 
 
 def test_smooth_field_error_bound_and_casadi_layout():

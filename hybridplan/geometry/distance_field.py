@@ -7,8 +7,13 @@ the exact :meth:`~hybridplan.geometry.occupancy.OccupancyGrid.signed_distance`.
 The functions take the grid as their first argument and cache their samples in the grid's
 ``_field_cache`` (a per-grid dict), so :meth:`OccupancyGrid.field` and
 :meth:`OccupancyGrid.smooth_distance` are thin methods over them. Only numpy and scipy are used;
-the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``, ``origin`` and
-``signed_distance``.
+the grid is read through ``shape``, ``occupied``, ``n_occupied``, ``resolution``, ``origin``,
+``cell_centers`` and ``signed_distance``.
+
+The exact distances' helpers live here too, as they are distance transforms: the grid's inner and
+outer transforms (cached on the grid), its depth, and cheap *proved* bounds of the exact signed
+distance at any point (:func:`distance_bounds`), which let the exact segment distance skip most of
+the work.
 """
 
 from __future__ import annotations
@@ -18,11 +23,14 @@ from typing import Sequence
 
 import numpy as np
 
+from .squares import point_square_distance
+
 # ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
 # imported: that module imports this one)
 
 __all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
-           "smooth_distance"]
+           "smooth_distance", "inner_transform", "outer_transform", "depth", "distance_bounds", "segment_pieces",
+           "segments_clear"]
 
 _SQRT2 = math.sqrt(2.0)
 
@@ -115,9 +123,17 @@ def field(grid: "OccupancyGrid", bounds: Sequence[float] | None = None) -> tuple
     if grid.n_occupied == 0:
         sd = np.full(big.shape, 10.0 * res * math.hypot(*big.shape))
     else:
-        outside = distance_transform_edt(~big) * res - h
-        inside = distance_transform_edt(big) * res - h
-        sd = np.where(big, -inside, outside)
+        outside = distance_transform_edt(~big)
+        if "outer" not in cache and u0 <= -1 and v0 <= -1 and u1 >= nx + 1 and v1 >= ny + 1:
+            # the padded grid's outer transform is a slice of this one (no occupied cell lies outside)
+            outer = np.array(outside[-v0 - 1:-v0 + ny + 1, -u0 - 1:-u0 + nx + 1])
+            outer.flags.writeable = False
+            cache["outer"] = outer
+        sd = outside * res - h
+        # inside: the grid's own inner transform (the same distances: see ``OccupancyGrid._inner_edt``)
+        inner = grid._inner_edt[0][1:-1, 1:-1]
+        part = sd[-v0:-v0 + ny, -u0:-u0 + nx]
+        np.copyto(part, -(inner * res - h), where=grid.occupied)
     values = np.ascontiguousarray(sd[r0 - v0:r1 - v0, c0 - u0:c1 - u0].T)
     x0, y0 = grid.origin
     xs = x0 + (np.arange(c0, c1) + 0.5) * res
@@ -183,10 +199,14 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
         iy = np.clip(np.floor(fy).astype(np.int64), 0, len(ys) - 2)
         tx = fx - ix
         ty = fy - iy
-        v00 = values[ix, iy]
-        v10 = values[ix + 1, iy]
-        v01 = values[ix, iy + 1]
-        v11 = values[ix + 1, iy + 1]
+        # flat gathers (values is C-contiguous, (nx_f, ny_f)): the same four samples, faster
+        flat_v = values.reshape(-1)
+        nyf = values.shape[1]
+        k = ix * nyf + iy
+        v00 = flat_v.take(k)
+        v10 = flat_v.take(k + nyf)
+        v01 = flat_v.take(k + 1)
+        v11 = flat_v.take(k + nyf + 1)
         val = (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
     if all_in:
         return np.asarray(val, dtype=float).reshape(shape)
@@ -195,3 +215,208 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
     if (~within).any():
         out[~within] = grid.signed_distance(flat[~within])
     return out.reshape(shape)
+
+
+# ------------------------------------------------------------------------------------------------
+# transforms of the padded grid, depth and bounds (the exact distances' helpers)
+
+
+def inner_transform(grid: "OccupancyGrid") -> tuple[np.ndarray, np.ndarray]:
+    """The distance transform of the grid padded with one free ring: ``(D, nearest)``.
+
+    ``D[i, j]`` (cells) is the distance from the centre of padded cell ``(i, j)`` to the nearest
+    free cell centre (0 for free cells), ``nearest[:, i, j]`` that free cell's padded index. Every
+    grid cell is nearer to the ring than to any free cell beyond it (clamping into the ring's box
+    shortens every distance), so ``D`` is the inner transform of any window holding the grid and
+    its ring: :func:`field` reuses it. Use ``grid._inner_edt`` (cached).
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    d, nearest = distance_transform_edt(occ, return_indices=True)
+    for arr in (d, nearest):
+        arr.flags.writeable = False
+    return d, nearest
+
+
+def outer_transform(grid: "OccupancyGrid") -> np.ndarray:
+    """``D[i, j]`` (cells): distance from the centre of padded cell ``(i, j)`` to the nearest occupied
+    cell centre (0 for occupied cells; ``inf`` everywhere without any). Use ``grid._outer_edt``."""
+    cached = grid._field_cache.get("outer")
+    if cached is not None:
+        return cached
+    occ = np.pad(grid.occupied, 1, constant_values=False)
+    if grid.n_occupied == 0:
+        d = np.full(occ.shape, np.inf)
+    else:
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(~occ)
+    d.flags.writeable = False
+    return d
+
+
+def distance_bounds(grid: "OccupancyGrid", points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Proved bounds ``lo <= signed_distance <= hi`` at ``points`` ``(k, 2)``, each ``(k,)``, metres.
+
+    A point ``p`` in free padded cell ``q`` (centre ``c``, outer transform ``D`` in metres): the
+    occupied centre at ``D`` gives ``sd(p) <= |p - c| + D - h`` (its square holds the disk of radius
+    ``h``), and every occupied square is at least ``D - h sqrt 2`` from ``c``, so
+    ``sd(p) >= D - h sqrt 2 - |p - c|``. A point in an occupied cell has ``sd <= 0`` and
+    ``sd >= -(inner D + h sqrt 2 + |p - c|)`` likewise. A point beyond the padded grid is moved to its
+    nearest point ``p'`` of it: ``hi = |p - p'| + hi(p')``, ``lo`` the distance to the grid's box.
+    The bounds are within about two cells of each other.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    r = grid.resolution
+    h = 0.5 * r
+    ny, nx = grid.shape
+    x0, y0 = grid.origin
+    # the padded grid spans [x0 - r, x0 + (nx + 1) r] x [y0 - r, y0 + (ny + 1) r]
+    lo_box = np.array([x0 - r, y0 - r])
+    hi_box = np.array([x0 + (nx + 1) * r, y0 + (ny + 1) * r])
+    q = np.clip(p, lo_box, np.nextafter(hi_box, -np.inf))
+    moved = np.hypot(*(p - q).T)
+    cols = np.clip(np.floor((q[:, 0] - x0) / r).astype(np.int64) + 1, 0, nx + 1)
+    rows = np.clip(np.floor((q[:, 1] - y0) / r).astype(np.int64) + 1, 0, ny + 1)
+    cx = x0 + (cols - 0.5) * r
+    cy = y0 + (rows - 0.5) * r
+    off = np.hypot(q[:, 0] - cx, q[:, 1] - cy)
+    D = grid._outer_edt[rows, cols] * r
+    occupied = D == 0.0
+    hi = np.where(occupied, 0.0, off + D - h) + moved
+    if np.any(occupied):
+        inner = grid._inner_edt[0][rows, cols] * r
+        lo_in = -(inner + h * _SQRT2 + off)
+    else:
+        lo_in = 0.0
+    lo = np.where(occupied, lo_in, D - h * _SQRT2 - off)
+    # beyond the padded grid: the distance to the grid's box (where every occupied cell lies)
+    gx0, gy0, gx1, gy1 = grid.extent
+    box = np.hypot(np.maximum(0.0, np.maximum(gx0 - p[:, 0], p[:, 0] - gx1)),
+                   np.maximum(0.0, np.maximum(gy0 - p[:, 1], p[:, 1] - gy1)))
+    lo = np.where(moved > 0.0, np.maximum(lo - moved, box), lo)
+    # rounding: the bounds are widened by a hair (a point in an occupied cell keeps hi = 0 exactly)
+    eps = 1e-9 * r
+    return lo - eps, np.where(hi > 0.0, hi + eps, hi)
+
+
+def depth(grid: "OccupancyGrid") -> float:
+    """``grid.depth``: the largest inner distance over the half-cell lattice of the deepest cells.
+
+    The lattice points are measured exactly in order of a cheap upper bound (the distance to the
+    squares of the free cells nearest the centres of the cells a point touches) until the bound of
+    the rest is no larger than the best exact value: the same maximum as measuring them all.
+    """
+    h = 0.5 * grid.resolution
+    if grid.n_occupied == 0:
+        return h
+    d, nearest = grid._inner_edt
+    r = grid.resolution
+    # the exact inner distance of a centre at EDT distance D lies in [D - h sqrt2, D - h], and the
+    # supremum is within h sqrt2 of a centre: the deepest point lies in a cell with D >= max - 2 h sqrt2
+    flat = d.ravel()
+    cand = np.flatnonzero(flat * r >= float(flat.max()) * r - 2.0 * _SQRT2 * h - 1e-12)
+    # a lower bound from the deepest centres; a cell whose centre bound D - h plus h sqrt2 (its
+    # farthest lattice point) does not exceed it holds no deeper lattice point
+    w = d.shape[1]
+    steps = [(sx, sy) for sx in (-1, 0, 1) for sy in (-1, 0, 1)]
+    offsets = h * np.array(steps, dtype=float)
+    top = cand[np.argsort(-flat[cand], kind="stable")[:128]]
+    top_pts = (grid.cell_centers(top // w - 1, top % w - 1)[:, None, :] + offsets).reshape(-1, 2)
+    lower = float(-grid.signed_distance(top_pts).min())
+    cand = cand[flat[cand] * r - h + h * _SQRT2 > lower - 1e-9 * h]
+    rows, cols = cand // w, cand % w
+    centres = grid.cell_centers(rows - 1, cols - 1)
+    pts = (centres[:, None, :] + offsets).reshape(-1, 2)
+    # -signed_distance <= the distance to any free square (and <= 0 outside the occupied cells)
+    ub = np.full((len(rows), len(steps)), np.inf)
+    for k, (sx, sy) in enumerate(steps):
+        for ax, ay in {(0, 0), (sx, 0), (0, sy), (sx, sy)}:
+            # candidate cells are occupied, so their neighbours lie inside the padded grid
+            fr, fc = nearest[0, rows + ay, cols + ax], nearest[1, rows + ay, cols + ax]
+            np.minimum(ub[:, k], point_square_distance(pts[k::len(steps)], grid.cell_centers(fr - 1, fc - 1), h),
+                       out=ub[:, k])
+    ub = ub.ravel()
+    order = np.argsort(-ub, kind="stable")
+    pts, ub = pts[order], ub[order]
+    best, k, batch = lower, 0, 256
+    while k < len(pts) and ub[k] > best:
+        stop = min(len(pts), k + batch)
+        best = max(best, float(-grid.signed_distance(pts[k:stop]).min()))
+        k, batch = stop, 4 * batch
+    return float(max(h, best))
+
+
+def segment_pieces(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray):
+    """Segments ``[a, b]`` ``(n, 2)`` cut into pieces of at most 4 cells that tile them exactly.
+
+    Returns ``(pa, pb, pm, seg_of, first, last)``: the pieces' ends and midpoints ``(P, 2)``, the
+    segment of each piece, the first piece of each segment, and whether a piece is its segment's last.
+    """
+    n = len(a)
+    seg_len = np.hypot(*(b - a).T)
+    n_pieces = np.maximum(1, np.ceil(seg_len / (4.0 * grid.resolution))).astype(np.int64)
+    seg_of = np.repeat(np.arange(n), n_pieces)
+    first = np.concatenate([[0], np.cumsum(n_pieces)[:-1]])
+    k = np.arange(len(seg_of)) - first[seg_of]
+    step = (b - a)[seg_of] / n_pieces[seg_of, None]
+    pa = a[seg_of] + k[:, None] * step
+    # the pieces tile the segment exactly: each ends where the next starts
+    last = k == n_pieces[seg_of] - 1
+    pb = np.empty_like(pa)
+    pb[:-1] = pa[1:]
+    pb[last] = b[seg_of[last]]
+    return pa, pb, 0.5 * (pa + pb), seg_of, first, last
+
+
+def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need) -> np.ndarray:
+    """Whether ``grid.segment_distance(a, b) >= need`` for segments ``(n, 2)`` (``need`` broadcast), ``(n,)``.
+
+    The same answer as measuring them. The segments are cut into the pieces of
+    :func:`segment_pieces`; with the table bounds of :func:`distance_bounds`, a segment with a
+    point whose upper bound is below ``need`` fails, and a piece whose midpoint's lower bound less
+    its half-length reaches ``need`` passes. The other pieces (of segments still open, ``need > 0``)
+    fail exactly when a boundary square lies nearer than ``need``: its centre is then within
+    ``need + l + h sqrt 2`` of the midpoint (a ball query), and the segment-to-square distance is
+    exact (0 where they meet, so entering the cells fails too). Segments with ``need <= 0`` are
+    measured by ``segment_distance``.
+    """
+    from .squares import segment_square_distance
+
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
+    need = np.array(np.broadcast_to(np.asarray(need, dtype=float), (len(a),)))
+    out = np.ones(len(a), dtype=bool)
+    if not len(a) or grid._occ_tree is None:
+        return out
+    pa, pb, pm, seg_of, first, last = segment_pieces(grid, a, b)
+    P, n = len(pa), len(a)
+    lo, hi = distance_bounds(grid, np.concatenate([pa, b, pm]))
+    hi_b = np.empty(P)
+    hi_b[:-1] = hi[1:P]
+    hi_b[last] = hi[P:P + n]
+    ub = np.minimum(np.minimum(hi[:P], hi_b), hi[P + n:])
+    half = 0.5 * np.hypot(*(pb - pa).T)
+    out &= np.minimum.reduceat(ub, first) >= need
+    lean = need <= 0.0
+    if np.any(lean & out):
+        # no positive margin: the sign of the depth decides, as segment_distance has it
+        k = np.flatnonzero(lean & out)
+        out[k] = grid.segment_distance(a[k], b[k]) >= need[k]
+    open_piece = np.flatnonzero(out[seg_of] & ~lean[seg_of] & (lo[P + n:] - half < need[seg_of]))
+    if len(open_piece):
+        h = 0.5 * grid.resolution
+        nd = need[seg_of[open_piece]]
+        radius = nd + half[open_piece] + h * _SQRT2 + 1e-9 * grid.resolution
+        lists = grid._occ_tree.query_ball_point(pm[open_piece], radius, return_sorted=False)
+        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+        if counts.sum():
+            from itertools import chain
+
+            cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
+            owner = np.repeat(open_piece, counts)
+            dist = segment_square_distance(pa[owner], pb[owner], grid._occ_boundary[cells], h)
+            near = dist < need[seg_of[owner]]
+            out[seg_of[owner[near]]] = False
+    return out

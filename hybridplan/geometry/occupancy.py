@@ -34,8 +34,9 @@ from __future__ import annotations
 import hashlib
 import math
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
+from itertools import chain
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -290,7 +291,8 @@ class OccupancyGrid:
             out[in_idx] = -self._nearest_square(flat[in_idx], self._free_tree, self._free_boundary)
         return out.reshape(shape)
 
-    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def segment_distance(self, a: np.ndarray, b: np.ndarray, *, floor: float | None = None,
+                         groups: np.ndarray | None = None) -> np.ndarray:
         """Exact minimum signed distance over segments ``[a, b]`` ``(..., 2)``, shape ``(...)``, metres.
 
         A segment that meets occupied cells without entering the interior of their union (it
@@ -299,10 +301,16 @@ class OccupancyGrid:
         deepest of three points inside each piece gives the depth (each piece lies in one closed cell, so it is
         wholly inside or wholly outside the interior; the sign is exact, the depth a lower bound).
 
-        Each segment is cut into pieces of at most 4 cells; a piece with midpoint ``m`` and
-        half-length ``l`` whose ends and midpoint are at least ``u > 0`` from the obstacle can only be
-        nearest to boundary cells whose centre is within ``u + l + h sqrt(2)`` of ``m`` (a ball query
-        of the KD-tree); the segment-to-square distance of those is exact.
+        Each segment is cut into pieces of at most 4 cells. Table bounds of the distance at their
+        ends and midpoints (:func:`~hybridplan.geometry.distance_field.distance_bounds`) give each
+        piece an upper bound ``u`` and a lower one; the segment's distance is at most ``U``, the least
+        ``u``. Only pieces whose lower bound is below ``U`` can hold the minimum; such a piece (midpoint
+        ``m``, half-length ``l``) can only be nearer than ``min(u, U)`` to boundary cells whose centre is
+        within ``min(u, U) + l + h sqrt(2)`` of ``m`` (a ball query of the KD-tree), measured exactly.
+        With ``floor > 0`` a segment that meets the cells gets 0 (known to be below ``floor``; the
+        contact-or-depth test is skipped); every other value is exact. With ``groups`` (ints, one
+        per segment) only each group's least value is wanted: it is exact (and so is every value
+        that is its group's least); the others are upper bounds no smaller than it.
         """
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
@@ -316,36 +324,40 @@ class OccupancyGrid:
             return np.zeros(shape)
         res = self.resolution
         h = 0.5 * res
-        seg_len = np.hypot(*(b - a).T)
-        n_pieces = np.maximum(1, np.ceil(seg_len / (4.0 * res))).astype(np.int64)
-        seg_of = np.repeat(np.arange(n), n_pieces)
-        first = np.concatenate([[0], np.cumsum(n_pieces)[:-1]])
-        k = np.arange(len(seg_of)) - first[seg_of]
-        step = (b - a)[seg_of] / n_pieces[seg_of, None]
-        pa = a[seg_of] + k[:, None] * step
-        pb = pa + step
-        last = k == n_pieces[seg_of] - 1
-        pb[last] = b[seg_of[last]]
-        pm = 0.5 * (pa + pb)
-        sd = self.signed_distance(np.concatenate([pa, pb, pm]))
+        pa, pb, pm, seg_of, first, last = _df.segment_pieces(self, a, b)
         P = len(pa)
-        ub = np.minimum(np.minimum(sd[:P], sd[P:2 * P]), sd[2 * P:])
+        lo, hi = _df.distance_bounds(self, np.concatenate([pa, b, pm]))
+        hi_b = np.empty(P)
+        hi_b[:-1] = hi[1:P]
+        hi_b[last] = hi[P:P + n]
+        ub = np.minimum(np.minimum(hi[:P], hi_b), hi[P + n:])
+        half = 0.5 * np.hypot(*(pb - pa).T)
+        lb = lo[P + n:] - half
+        seg_ub = np.minimum.reduceat(ub, first)
+        if groups is not None:
+            grp = np.asarray(groups, dtype=np.int64).reshape(-1)
+            least = np.full(int(grp.max(initial=0)) + 1, np.inf)
+            np.minimum.at(least, grp, seg_ub)
+            # only a positive bound prunes: a segment that may meet the cells must get its own depth
+            seg_ub = np.where(least[grp] > 0.0, np.minimum(seg_ub, least[grp]), seg_ub)
         piece = ub.copy()
-        free = np.flatnonzero(ub > 0)
+        # a segment whose bound is <= 0 meets the cells: the contact-or-depth test below decides
+        su = seg_ub[seg_of]
+        free = np.flatnonzero((su > 0) & (lb < su))
         if len(free):
-            half = 0.5 * np.hypot(*(pb[free] - pa[free]).T)
-            radius = ub[free] + half + h * _SQRT2 + 1e-9 * res
+            half = half[free]
+            radius = np.minimum(ub[free], su[free]) + half + h * _SQRT2 + 1e-9 * res
             lists = self._occ_tree.query_ball_point(pm[free], radius, return_sorted=False)
             counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
             if counts.sum():
-                cells = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
+                cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
                 owner = np.repeat(free, counts)
                 dist = segment_square_distance(pa[owner], pb[owner], self._occ_boundary[cells], h)
                 np.minimum.at(piece, owner, dist)
         seg = np.minimum.reduceat(piece, first)
         bad = np.flatnonzero(seg <= 0.0)
         if len(bad):
-            seg[bad] = self._crossing_depth(a[bad], b[bad])
+            seg[bad] = 0.0 if floor is not None and floor > 0 else self._crossing_depth(a[bad], b[bad])
         return seg.reshape(shape)
 
     def _crossing_depth(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -373,29 +385,26 @@ class OccupancyGrid:
         return np.minimum(out, 0.0)
 
     @cached_property
+    def _inner_edt(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`hybridplan.geometry.distance_field.inner_transform` (cached)."""
+        return _df.inner_transform(self)
+
+    @cached_property
+    def _outer_edt(self) -> np.ndarray:
+        """:func:`hybridplan.geometry.distance_field.outer_transform` (cached)."""
+        return _df.outer_transform(self)
+
+    @cached_property
     def depth(self) -> float:
         """Largest inner distance (``max -signed_distance``), metres (>= ``res / 2``).
 
         Used to normalise penetration in the seed cost, as a circle's radius is. Taken over the
         half-cell lattice (cell centres, corners and edge midpoints) of the cells deepest by the
         distance transform; within ``res / (2 sqrt 2)`` of the supremum (the distance is
-        1-Lipschitz), and exact for rectangular blocks.
+        1-Lipschitz), and exact for rectangular blocks. See
+        :func:`hybridplan.geometry.distance_field.depth`.
         """
-        from scipy.ndimage import distance_transform_edt
-
-        h = 0.5 * self.resolution
-        if self.n_occupied == 0:
-            return h
-        occ = np.pad(self.occupied, 1, constant_values=False)
-        edt = distance_transform_edt(occ) * self.resolution
-        # the exact inner distance of a centre at EDT distance D lies in [D - h sqrt2, D - h], and the
-        # supremum is within h sqrt2 of a centre: the deepest point lies in a cell with D >= max - 2 h sqrt2
-        cand = edt >= edt.max() - 2.0 * _SQRT2 * h - 1e-12
-        rows, cols = np.nonzero(cand)
-        centres = self.cell_centers(rows - 1, cols - 1)
-        offsets = np.array([[dx, dy] for dx in (-h, 0.0, h) for dy in (-h, 0.0, h)])
-        pts = (centres[:, None, :] + offsets).reshape(-1, 2)
-        return float(max(h, -self.signed_distance(pts).min()))
+        return _df.depth(self)
 
     # -- smooth field (hybridplan.geometry.distance_field; samples cached on the grid) ------------
     @cached_property
@@ -453,8 +462,6 @@ class OccupancyGrid:
 
     def with_source(self, source: str | None, path: Path | None = None) -> "OccupancyGrid":
         """A copy with another ``source`` (and resolved ``path``)."""
-        from dataclasses import replace
-
         return replace(self, source=source, path=path)
 
 

@@ -28,6 +28,7 @@ from itertools import combinations
 import numpy as np
 
 from .decompose import convex_pieces, cross2
+from .squares import grid_rectangles
 
 __all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes", "points_inside_hulls"]
 
@@ -69,7 +70,9 @@ class ConvexObstacles:
 
     @property
     def square_r_max(self) -> float:
-        return float(np.sqrt(2.0) * self.square_half.max(initial=0.0)) if self.square_half is not None else 0.0
+        if self.square_half is None or not len(self.square_half):
+            return 0.0
+        return float(np.hypot(self.square_half[:, 0], self.square_half[:, 1]).max())
 
 
 def _pad_pieces(raw: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -104,11 +107,13 @@ def _cached(world, cx: float, cy: float, scale: float, extra: tuple) -> ConvexOb
         pr = np.linalg.norm(pieces - pc[:, None, :], axis=-1).max(axis=1)
     else:
         pc, pr = np.zeros((0, 2)), np.zeros(0)
-    # occupied cells of grids: only those with a free 4-neighbour can be the nearest to free space
-    sq_c = [(g._occ_boundary - centre) / scale for g in world.grids]
-    sq_h = [np.full(len(c), 0.5 * g.resolution / scale) for c, g in zip(sq_c, world.grids)]
+    # occupied cells of grids: only those with a free 4-neighbour can be the nearest to free space,
+    # merged into rectangles of such cells (each a convex subset of the obstacle)
+    rects = [grid_rectangles(g) for g in world.grids]
+    sq_c = [(c - centre) / scale for c, _ in rects]
+    sq_h = [hh / scale for _, hh in rects]
     sq_c = np.concatenate(sq_c) if sq_c else np.zeros((0, 2))
-    sq_h = np.concatenate(sq_h) if sq_h else np.zeros(0)
+    sq_h = np.concatenate(sq_h) if sq_h else np.zeros((0, 2))
     return ConvexObstacles(centers, radii, pieces, sizes, pc, pr, _tree(centers), _tree(pc), sq_c, sq_h, _tree(sq_c))
 
 
@@ -222,9 +227,9 @@ _SQUARE = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
 
 def _square_pieces(obs: ConvexObstacles, idx: np.ndarray) -> ConvexObstacles:
     """The squares ``idx`` as convex pieces (a view for :func:`_piece_planes`)."""
-    v = obs.square_centers[idx][:, None, :] + obs.square_half[idx][:, None, None] * _SQUARE
+    v = obs.square_centers[idx][:, None, :] + obs.square_half[idx][:, None, :] * _SQUARE
     return ConvexObstacles(obs.centers, obs.radii, v, np.full(len(idx), 4), obs.square_centers[idx],
-                           obs.square_half[idx] * np.sqrt(2.0), None, None)
+                           np.hypot(obs.square_half[idx, 0], obs.square_half[idx, 1]), None, None)
 
 
 def _square_planes(sets, obs, s_idx, q_idx, clearance):
@@ -236,17 +241,17 @@ def _square_planes(sets, obs, s_idx, q_idx, clearance):
     """
     q = sets[s_idx]                                   # (P, m, 2)
     c = obs.square_centers[q_idx]                     # (P, 2)
-    h = obs.square_half[q_idx]                        # (P,)
-    lo, hi = c - h[:, None], c + h[:, None]
+    h = obs.square_half[q_idx]                        # (P, 2): half-sides along x and y
+    lo, hi = c - h, c + h
     d1 = q - np.clip(q, lo[:, None, :], hi[:, None, :])                       # (P, m, 2)
-    v = c[:, None, :] + h[:, None, None] * _SQUARE                            # (P, 4, 2)
+    v = c[:, None, :] + h[:, None, :] * _SQUARE                               # (P, 4, 2)
     i, j = _pairs(q.shape[1])
     d2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :]) - v[:, :, None, :]
     dirs = np.concatenate([d1, d2.reshape(len(q), -1, 2)], axis=1)
     rows = np.arange(len(q))
     k = np.argmin(dirs[..., 0] ** 2 + dirs[..., 1] ** 2, axis=1)
     n, ok = _unit(dirs[rows, k])
-    sup = n[:, 0] * c[:, 0] + n[:, 1] * c[:, 1] + h * (np.abs(n[:, 0]) + np.abs(n[:, 1]))
+    sup = n[:, 0] * c[:, 0] + n[:, 1] * c[:, 1] + h[:, 0] * np.abs(n[:, 0]) + h[:, 1] * np.abs(n[:, 1])
     low = np.minimum.reduce([q[:, t, 0] * n[:, 0] + q[:, t, 1] * n[:, 1] for t in range(q.shape[1])])
     b = sup + clearance
     hard = np.flatnonzero(~ok | (low - sup <= 1e-12))
@@ -263,7 +268,7 @@ def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) ->
     if kind == 1:
         return np.einsum("...i,...vi->...v", n, obs.pieces[idx]).max(axis=-1)
     c, h = obs.square_centers[idx], obs.square_half[idx]
-    return np.einsum("...i,...i->...", n, c) + h * (np.abs(n[..., 0]) + np.abs(n[..., 1]))
+    return np.einsum("...i,...i->...", n, c) + h[..., 0] * np.abs(n[..., 0]) + h[..., 1] * np.abs(n[..., 1])
 
 
 def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4, block: int = 2_000_000):
@@ -368,6 +373,17 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
             continue
         s_idx = np.repeat(np.arange(len(sets)), counts)
         o_idx = np.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+        if kind == 2:
+            # the plane below leaves a set at least the distance from its bounding box to the
+            # rectangle, less the clearance, of slack: rectangles that far (with a margin for
+            # rounding) would be dropped below, so they are not measured
+            lo_s, hi_s = sets.min(axis=1)[s_idx], sets.max(axis=1)[s_idx]
+            c, hh = obs.square_centers[o_idx], obs.square_half[o_idx]
+            gx = np.maximum(0.0, np.maximum(lo_s - (c + hh), (c - hh) - hi_s))
+            keep = np.hypot(gx[:, 0], gx[:, 1]) - clearance < reach * (1.0 + 1e-9) + 1e-12
+            s_idx, o_idx = s_idx[keep], o_idx[keep]
+            if not len(s_idx):
+                continue
         n, b = fn(sets, obs, s_idx, o_idx, clearance)
         if kind == 2:
             # grid squares come by the thousand along walls: a square plane that leaves every point
@@ -385,5 +401,8 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
     si, nn, bb = np.concatenate(out_s), np.concatenate(out_n), np.concatenate(out_b)
     if prune:
         gap = np.einsum("qi,qri->qr", nn, sets[si]).min(axis=1) - bb
-        si, nn, bb = _prune(si, nn, bb, np.concatenate(out_k), np.concatenate(out_i), obs, clearance, gap)
+        kinds = np.concatenate(out_k)
+        # grid rectangles come several to a set even along one wall: with them every set is pruned
+        few = 1 if np.any(kinds == 2) else 4
+        si, nn, bb = _prune(si, nn, bb, kinds, np.concatenate(out_i), obs, clearance, gap, few=few)
     return si, nn, bb
