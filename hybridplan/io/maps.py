@@ -26,7 +26,6 @@ File formats
 from __future__ import annotations
 
 import math
-import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -128,55 +127,6 @@ def _grey_alpha(im) -> tuple[np.ndarray, np.ndarray | None]:
     return rgba[..., :3].mean(axis=2), rgba[..., 3] / 255.0
 
 
-def _plain_png(path: Path) -> np.ndarray | None:
-    """An 8-bit grey, non-interlaced PNG without transparency whose rows use the filters None, Sub
-    or Up (what Pillow writes for grey maps), decoded with zlib and numpy; ``None`` for anything
-    else (Pillow then reads it), so that maps load without importing Pillow."""
-    import struct
-    import zlib
-
-    try:
-        data = path.read_bytes()
-        if data[:8] != b"\x89PNG\r\n\x1a\n":
-            return None
-        pos, idat, head = 8, [], None
-        while pos + 8 <= len(data):
-            n, kind = struct.unpack(">I4s", data[pos:pos + 8])
-            body = data[pos + 8:pos + 8 + n]
-            if data[pos + 8 + n:pos + 12 + n] != struct.pack(">I", zlib.crc32(kind + body)):
-                return None
-            if kind == b"IHDR":
-                head = struct.unpack(">IIBBBBB", body)
-            elif kind == b"IDAT":
-                idat.append(body)
-            elif kind in (b"tRNS", b"PLTE"):
-                return None
-            elif kind == b"IEND":
-                break
-            pos += 12 + n
-        if head is None or head[2:] != (8, 0, 0, 0, 0) or not idat:
-            return None
-        w, h = head[0], head[1]
-        raw = np.frombuffer(zlib.decompress(b"".join(idat)), dtype=np.uint8)
-        if raw.size != h * (w + 1):
-            return None
-    except (OSError, zlib.error, struct.error):
-        return None
-    rows = raw.reshape(h, w + 1)
-    kinds = rows[:, 0]
-    if np.any(kinds > 2):
-        return None
-    img = rows[:, 1:].copy()
-    sub = kinds == 1
-    # Sub: each byte adds the one to its left (mod 256: uint8 sums wrap)
-    img[sub] = np.cumsum(img[sub], axis=1, dtype=np.uint8)
-    for i in np.flatnonzero(kinds == 2):
-        # Up: each byte adds the one above (the row above decoded already; none above row 0)
-        if i:
-            img[i] += img[i - 1]
-    return img
-
-
 def _read_image(path: Path, key: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Grey values in ``[0, 255]`` (float, top row first) and the alpha channel in ``[0, 1]`` if any."""
     suffix = path.suffix.lower()
@@ -185,9 +135,6 @@ def _read_image(path: Path, key: str) -> tuple[np.ndarray, np.ndarray | None]:
         return img.astype(float) * (255.0 / maxval), None
     if not path.is_file():
         raise ScenarioError(key, "an existing image file", str(path), detail="no such file")
-    plain = _plain_png(path) if suffix == ".png" else None
-    if plain is not None:
-        return plain.astype(float), None
     from PIL import Image
 
     try:
@@ -221,49 +168,6 @@ def _map_loader():
     return MapLoader
 
 
-_YAML_LINE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*): +(.*?) *")
-_YAML_INT = re.compile(r"-?(?:0|[1-9][0-9]*)")
-_YAML_FLOAT = re.compile(r"-?[0-9]+(?:\.[0-9]*)?(?:[eE][-+]?[0-9]+)?")
-_YAML_WORD = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_./-]*")
-_YAML_SPECIAL = frozenset("y Y yes Yes YES n N no No NO true True TRUE false False FALSE on On ON off Off OFF "
-                          "null Null NULL nan NaN NAN inf Inf INF".split())
-
-
-def _plain_scalar(v: str):
-    if _YAML_INT.fullmatch(v):
-        return int(v)
-    if _YAML_FLOAT.fullmatch(v) and any(ch in v for ch in ".eE"):
-        return float(v)
-    if _YAML_WORD.fullmatch(v) and v not in _YAML_SPECIAL and not v[0].isdigit():
-        return v
-    raise ValueError(v)
-
-
-def _plain_yaml(text: str) -> dict | None:
-    """The common map YAML (``key: value`` lines of integers, decimals, plain words and ``[a, b, c]``
-    lists of numbers) read without PyYAML, as PyYAML reads it; ``None`` for anything else."""
-    out: dict = {}
-    try:
-        for line in text.splitlines():
-            if not line.strip():
-                continue
-            m = _YAML_LINE.fullmatch(line)
-            if m is None or m.group(1) in out:
-                return None
-            v = m.group(2)
-            if v.startswith("[") and v.endswith("]"):
-                items = [x.strip() for x in v[1:-1].split(",")]
-                vals = [_plain_scalar(x) for x in items]
-                if any(isinstance(x, str) for x in vals):
-                    return None
-                out[m.group(1)] = vals
-            else:
-                out[m.group(1)] = _plain_scalar(v)
-    except ValueError:
-        return None
-    return out or None
-
-
 def parse_map_yaml(text: str, key: str = "map") -> dict:
     """Parse the YAML of a ROS map_server map (PyYAML's safe loader) into a dict.
 
@@ -275,9 +179,6 @@ def parse_map_yaml(text: str, key: str = "map") -> dict:
     ScenarioError
         Naming ``key`` and the offending line, when the text is not YAML or not a mapping.
     """
-    plain = _plain_yaml(text)
-    if plain is not None:
-        return plain
     import yaml
 
     try:
