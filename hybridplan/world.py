@@ -392,7 +392,7 @@ class World:
             gap = np.hypot(*np.maximum(0.0, np.maximum(lo - seg_hi, seg_lo - hi)).T)
             near = np.flatnonzero((gap < flat) | (gap <= 0.0))
             if len(near):
-                flat[near] = np.minimum(flat[near], g.segment_distance(a2[near], b2[near]))
+                flat[near] = np.minimum(flat[near], g.segment_distance(a2[near], b2[near], floor=floor))
         return flat.reshape(shape)
 
     def _circle_segment_min(self, a: np.ndarray, b: np.ndarray, shape: tuple) -> np.ndarray:

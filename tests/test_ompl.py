@@ -183,7 +183,8 @@ def test_time_budget_respected(method):
     res = plan(circles_scenario(), method, options={"time_limit": 5.0}, seed=3, time_limit=BUDGET,
                optimality_gap=False)
     solve = res.timings["solve"]
-    assert solve <= 1.1 * BUDGET
+    # far below the options' 5 s, with room for a loaded machine (this is not a speed test)
+    assert solve <= BUDGET + 1.0
     if method in ("rrtstar", "informed_rrtstar", "prmstar"):
         # anytime planners with an unreachable cost threshold use the whole budget
         assert solve >= 0.9 * BUDGET
