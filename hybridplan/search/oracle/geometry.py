@@ -107,10 +107,11 @@ def _point_tangents(P, C, R, disks):
     return np.concatenate(qs), np.concatenate(ds), np.concatenate(ts)
 
 
-def _bitangent_angles(C, R, I, J):
+def _bitangent_angles(C, R, I, J, tag=None):
     """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
     where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
-    tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``."""
+    tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``. With ``tag`` (one value per
+    pair) the tag of each bitangent's pair is returned too, as a sixth array."""
     dv = C[J] - C[I]
     d = np.linalg.norm(dv, axis=1)
     phi = np.arctan2(dv[:, 1], dv[:, 0])
@@ -126,17 +127,19 @@ def _bitangent_angles(C, R, I, J):
         # outer: the same normal at both ends; a pair of points needs only one segment
         m = outer_ok & ~(both_pt & (sgn < 0))
         th = phi[m] + sgn * bo[m]
-        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th))
+        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th, m))
     for typ, sgn in ((2, 1.0), (3, -1.0)):
         # inner: opposite normals; with a point-disk they coincide with the outer ones
         m = inner_ok & ~any_pt
         th = phi[m] + sgn * bi[m]
-        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th + math.pi))
+        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th + math.pi, m))
     dI = np.concatenate([o[0] for o in out])
     dJ = np.concatenate([o[1] for o in out])
     typ = np.concatenate([o[2] for o in out])
     tI = np.mod(np.concatenate([o[3] for o in out]), _TWO_PI)
     tJ = np.mod(np.concatenate([o[4] for o in out]), _TWO_PI)
+    if tag is not None:
+        return dI, dJ, typ, tI, tJ, np.concatenate([tag[o[5]] for o in out])
     return dI, dJ, typ, tI, tJ
 
 

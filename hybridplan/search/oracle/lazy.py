@@ -32,31 +32,18 @@ import math
 
 import numpy as np
 
-from .geometry import _TWO_PI, _bitangent_angles, _point_tangents, _unit
-from .reach import candidate_disks, reach_table, rows_reachable
+from operator import itemgetter
+
+from .geometry import _TWO_PI
 from .result import OracleResult, finish
+from .tables import _GOAL, _START, _bitangents_of, build_tables, start_table  # noqa: F401
 
 #: smallest number of candidate segments collision-tested per expansion step (vectorisation)
 _MIN_BATCH = 32
-_GOAL = -2
-_START = -1
-
-
-def _bitangents_of(C, R, i, J):
-    """Bitangents of disk ``i`` with each disk of ``J`` (``i`` not in ``J``).
-
-    Computed for the pairs ``(min, max)`` with :func:`.geometry._bitangent_angles`,
-    like :func:`.geometry._bitangents`, so the tangent points equal the full graph's. Returns
-    ``(lo, hi, typ, t_lo, t_hi)`` (type 0/1 outer, 2/3 inner).
-    """
-    return _bitangent_angles(C, R, np.minimum(i, J), np.maximum(i, J))
-
-
-class _Table:
-    """Candidate tangent segments leaving one disk (or the start), both tangent points free."""
-
-    __slots__ = ("theta", "left", "right", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "h",
-                 "seg", "A", "B", "status", "beg", "end", "own", "best", "row_of")
+#: largest number of disk tables built at once (:meth:`_Lazy.table`)
+TABLE_BATCH = 24
+#: ... among those whose pushed nodes have an ``f`` at most this much above the current one
+TABLE_SLACK = 0.5
 
 
 class _Lazy:
@@ -67,12 +54,13 @@ class _Lazy:
         self.prob, self.S, self.G = prob, S, G
         m = prob.m
         self.m = m
-        self.ids = np.arange(m)
         # segment keys: bitangents (lo * m + hi) * 4 + type, then the goal's tangents, the start's
         self.kG = 4 * m * m
         self.kS = self.kG + 2 * m + 2
         self.seg_free = {}
         self.tables = {}
+        # least f of a node pushed on each disk whose table is not built yet (see :meth:`table`)
+        self.fmin = {}
         self.n_tested = 0
         self.n_dominated = 0
 
@@ -83,110 +71,27 @@ class _Lazy:
         return np.where(pt, -(10 + disk), key)
 
     # -- tables -------------------------------------------------------------------------------
-    def _finish_table(self, t, disk):
-        prob = self.prob
-        if disk >= 0 and not prob.is_point[disk]:
-            base = prob.arc_base(disk)
-            keys = base + t.theta
-            t.left = np.searchsorted(prob.run_start, keys, side="left")
-            t.right = np.searchsorted(prob.run_start, keys, side="right")
-            t.beg = int(np.searchsorted(prob.run_start, base - 1.5, side="left"))
-            t.end = int(np.searchsorted(prob.run_start, base + 7.5, side="left"))
-        t.h = np.linalg.norm(t.arr - self.G, axis=1)
-        t.status = np.full(len(t.theta), -1, dtype=np.int8)
-        # best[r]: the least g + arc with which an expanded node of this disk reaches the tangent
-        # point of row r; row_of: the row whose own end is a given node (see :meth:`search`)
-        t.best = np.full(len(t.theta), math.inf)
-        t.row_of = dict(zip(t.own.tolist(), range(len(t.own)))) if disk >= 0 and not prob.is_point[disk] else {}
-        return t
-
-    def table(self, disk):
+    def table(self, disk, f=math.inf):
+        """The table of ``disk`` (:mod:`.tables`). When it is not built yet, it is built together
+        with those of the (up to :data:`TABLE_BATCH` - 1) other disks without a table whose pushed
+        nodes have the least ``f``: the search expands them next unless it ends first, and a batch
+        costs little more than one table. Tables do not depend on when they are built."""
         t = self.tables.get(disk)
         if t is not None:
             return t
-        prob = self.prob
-        C, R, m, G = prob.C, prob.R, self.m, self.G
-        t = _Table()
-        # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
-        T = reach_table(prob, C[disk], float(R[disk]), disk)
-        J = candidate_disks(prob, T, C[disk], float(R[disk]), self.ids[self.ids != disk])
-        lo, hi, typ, tlo, thi = _bitangents_of(C, R, disk, J)
-        i_lo = lo == disk
-        other = np.where(i_lo, hi, lo)
-        th_i = np.where(i_lo, tlo, thi)
-        th_o = np.where(i_lo, thi, tlo)
-        # row filters, cheapest first: this disk's end free, the segment within its reach, then the
-        # far end free (which builds the far disks' blocked runs: only those of reachable rows)
-        ok = prob.ends_valid(np.full(len(lo), disk), th_i)
-        ok[ok] = rows_reachable(prob, T, C[disk], C[disk] + R[disk] * _unit(th_i[ok]),
-                                C[other[ok]] + R[other[ok]][:, None] * _unit(th_o[ok]))
-        ok[ok] = prob.ends_valid(other[ok], th_o[ok])
-        lo, hi, typ, i_lo, other, th_i, th_o = lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok]
-        seg = (lo * m + hi) * 4 + typ
-        # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
-        dep = C[disk] + R[disk] * _unit(th_i)
-        arr = C[other] + R[other][:, None] * _unit(th_o)
-        A = np.where(i_lo[:, None], dep, arr)
-        B = np.where(i_lo[:, None], arr, dep)
-        tgt = self.node_key(seg, np.where(i_lo, 1, 0), other)
-        own = seg * 2 + np.where(i_lo, 0, 1)  # the node at this disk's end (positive radius)
-        # the goal's tangents of this disk (segment from G to the tangent point, as in the full graph)
-        gq, gd, gt = _point_tangents(G, C, R, np.array([disk]))
-        okg = prob.ends_valid(gd, gt)
-        gq, gt = gq[okg], gt[okg]
-        ng = len(gt)
-        t.theta = np.concatenate([th_i, gt])
-        t.length = np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - self.G, axis=1)])
-        t.tgt = np.concatenate([tgt, np.full(ng, _GOAL)])
-        t.tgt_disk = np.concatenate([other, np.full(ng, -1)])
-        t.tgt_theta = np.concatenate([th_o, np.zeros(ng)])
-        t.dep = np.concatenate([dep, gq])
-        t.arr = np.concatenate([arr, np.repeat(self.G[None], ng, axis=0)])
-        t.seg = np.concatenate([seg, self.kG + 2 * disk + np.arange(ng)])
-        t.own = np.concatenate([own, np.full(ng, -1)])
-        t.A = np.concatenate([A, np.repeat(self.G[None], ng, axis=0)])
-        t.B = np.concatenate([B, gq])
-        self._prefilter(t, reachable=rows_reachable(prob, T, C[disk], t.dep, t.arr))
-        self.tables[disk] = self._finish_table(t, disk)
-        return t
-
-    def _prefilter(self, t, reachable):
-        """Drop the rows longer than their reach (:mod:`.reach`) and those whose segment is blocked
-        near one of its ends (one vectorised test): both are blocked."""
-        keep = reachable
-        ii = np.nonzero(keep)[0]
-        keep[ii] = self.prob.segments_free_batch(t.A[ii], t.B[ii], ends_only=True)
-        for name in ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own"):
-            setattr(t, name, getattr(t, name)[keep])
+        fmin = self.fmin
+        fmin.pop(disk, None)
+        batch = [disk]
+        if TABLE_BATCH > 1 and fmin:
+            lim = f + TABLE_SLACK
+            batch += [d for d, fd in heapq.nsmallest(TABLE_BATCH - 1, fmin.items(), key=itemgetter(1)) if fd <= lim]
+            for d in batch:
+                fmin.pop(d, None)
+        build_tables(self, batch)
+        return self.tables[disk]
 
     def start_table(self):
-        prob = self.prob
-        C, R, m, S, G = prob.C, prob.R, self.m, self.S, self.G
-        t = _Table()
-        T = reach_table(prob, S, 0.0)
-        if m:
-            Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
-            # within reach first: the end test builds the blocked runs of the disks it looks at
-            ok = rows_reachable(prob, T, S, np.repeat(S[None], len(Qs), axis=0), Qs)
-            ok[ok] = prob.ends_valid(ds[ok], ts[ok])
-            Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
-        else:
-            Qs, ds, ts = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
-        n = len(Qs)
-        seg = self.kS + np.arange(n + 1)
-        t.theta = np.zeros(n + 1)
-        t.tgt = np.concatenate([self.node_key(seg[:n], np.ones(n, dtype=np.int64), ds), [_GOAL]])
-        t.tgt_disk = np.concatenate([ds, [-1]])
-        t.tgt_theta = np.concatenate([ts, [0.0]])
-        t.arr = np.concatenate([Qs, G[None]])
-        t.dep = np.repeat(S[None], n + 1, axis=0)
-        t.A = t.dep
-        t.B = t.arr
-        t.length = np.linalg.norm(t.B - t.A, axis=1)
-        t.seg = seg
-        t.own = np.full(n + 1, -1)
-        self._prefilter(t, reachable=rows_reachable(prob, T, S, t.dep, t.arr))
-        return self._finish_table(t, -1)
+        return start_table(self)
 
     # -- collision tests, shared between the tables of both end disks --------------------------
     def test(self, t, rows):
@@ -219,6 +124,7 @@ class _Lazy:
         info = self.info = {_START: (-1, 0.0)}  # node -> (disk, theta)
         closed = set()
         states = {}
+        tables, fmin = self.tables, self.fmin
         heap = [(float(np.linalg.norm(self.S - G)), 0, _START, 0.0)]
         seq = 1
         while heap:
@@ -236,7 +142,7 @@ class _Lazy:
                     sweep = cost
                     ok = np.ones(len(cost), dtype=bool)
                 else:
-                    t = self.table(disk)
+                    t = self.table(disk, f)
                     if prob.is_point[disk] or len(t.theta) == 0:
                         cost = np.zeros(len(t.theta))
                         sweep = cost
@@ -272,14 +178,18 @@ class _Lazy:
             if len(rows) == 0:
                 continue
             ng = g + cost[rows] + t.length[rows]
-            for r, gn, tg in zip(rows.tolist(), ng.tolist(), t.tgt[rows].tolist()):
+            for r, gn, tg, td, hr in zip(rows.tolist(), ng.tolist(), t.tgt[rows].tolist(),
+                                         t.tgt_disk[rows].tolist(), t.h[rows].tolist()):
                 if gn < best.get(tg, math.inf):
                     best[tg] = gn
                     parent[tg] = (node, t, r, float(sweep[r]))
                     if tg not in info:
-                        info[tg] = (int(t.tgt_disk[r]), float(t.tgt_theta[r]))
-                    heapq.heappush(heap, (gn + float(t.h[r]), seq, tg, gn))
+                        info[tg] = (td, float(t.tgt_theta[r]))
+                    fn = gn + hr
+                    heapq.heappush(heap, (fn, seq, tg, gn))
                     seq += 1
+                    if td >= 0 and td not in tables and fn < fmin.get(td, math.inf):
+                        fmin[td] = fn
         return best, None
 
     def arc_sweeps(self, t, disk, theta):

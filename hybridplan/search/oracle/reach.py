@@ -31,12 +31,14 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .geometry import _TWO_PI
+from .geometry import _KEY, _TWO_PI
 
 #: number of direction bins of a reach table
 BINS = 256
 #: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
 NEAR = (24, 96)
+#: a table with more open bins than this after a round is not bounded by the next round
+OPEN_MAX = BINS // 2
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
 MIN_DISKS = 150
 
@@ -67,53 +69,68 @@ def reach_table(prob, center, radius, disk=-1):
     """Reach of the tangent rays of the disk ``(center, radius)``: array ``(BINS, 2)`` (sides +1, -1).
 
     ``disk`` is the disk's index (-1 for the start point); it is never its own blocker, and for a
-    positive-radius disk its blocked arcs give reach 0.
+    positive-radius disk its blocked arcs give reach 0. One table of :func:`reach_tables`.
     """
-    T = np.full((BINS, 2), np.inf)
-    if prob.m < MIN_DISKS or prob.ncirc == 0:
+    return reach_tables(prob, np.asarray(center, dtype=float)[None], np.array([float(radius)]),
+                        np.array([int(disk)]))[0]
+
+
+def reach_tables(prob, centers, radii, disks):
+    """:func:`reach_table` of several disks at once: array ``(len(disks), BINS, 2)``.
+
+    ``centers`` ``(n, 2)``, ``radii`` ``(n,)`` and ``disks`` ``(n,)`` (index, or -1 for a point that
+    is no disk). Every table is bounded by its :data:`NEAR` ``[0]`` nearest circles; the tables left
+    with a few open bins are then bounded by the next nearest ones as well (on every bin: a bound
+    from any subset of blockers is valid, and the minimum of valid bounds is one).
+    """
+    nd = len(disks)
+    T = np.full((nd, BINS, 2), np.inf)
+    if prob.m < MIN_DISKS or prob.ncirc == 0 or nd == 0:
         return T
     circ, _ = _trees(prob)
     m = margin(prob)
     dpsi = _TWO_PI / BINS
-    cs_all, sn_all = _bin_dirs()
-    center = np.asarray(center, dtype=float)
-    cols = np.arange(BINS)
+    cs, sn = _bin_dirs()
+    # the (table, bin) pairs still open, bounded round by round by more circles
+    pd, pb = np.divmod(np.arange(nd * BINS), BINS)
     k_done = 0
     for k_near in NEAR:
         k = min(k_near, prob.ncirc)
-        _, idx = circ.query(center, k=k)
-        # a wider round adds only the circles beyond the previous round's, and only on the bins
-        # left open: a bound from any subset of blockers is valid (the finite bins keep theirs)
-        idx = np.atleast_1d(idx)[k_done:]
-        idx = idx[idx != disk]
+        sel, inv = np.unique(pd, return_inverse=True)
+        _, idx = circ.query(centers[sel], k=k)
+        # a wider round adds only the circles beyond the previous round's
+        idx = np.asarray(idx).reshape(len(sel), -1)[:, k_done:]
         r = prob.R[idx] - prob.eps - m
-        keep = r > 0
-        idx, r = idx[keep], r[keep]
-        if len(idx) == 0:
-            break
-        cs, sn = cs_all[cols], sn_all[cols]
-        dx = prob.C[idx] - center
-        dist = np.hypot(dx[:, 0], dx[:, 1])
-        slack = (0.5 * dpsi) * dist[:, None]
-        tau = dx[:, :1] * cs + dx[:, 1:] * sn  # (K, bins)
-        cr = dx[:, :1] * sn - dx[:, 1:] * cs  # n_+ . dx, with n_+ = u(psi - pi / 2)
-        ahead = tau - slack >= m
-        reach = tau + slack
-        rr = r[:, None] - slack
+        valid = (idx != disks[sel][:, None]) & (r > 0)
+        dx = prob.C[idx] - centers[sel][:, None, :]  # (tables, K, 2)
+        slack = (0.5 * dpsi) * np.hypot(dx[..., 0], dx[..., 1])
+        rr = (r - slack)[inv]  # (pairs, K)
+        slack = slack[inv]
+        c, s_ = cs[pb][:, None], sn[pb][:, None]
+        dxp, dyp = dx[inv, :, 0], dx[inv, :, 1]
+        tau = dxp * c + dyp * s_
+        cr = dxp * s_ - dyp * c  # n_+ . dx, with n_+ = u(psi - pi / 2)
+        reach = np.where((tau - slack >= m) & valid[inv], tau + slack, np.inf)
+        rad = radii[pd][:, None]
         for side, sgn in ((0, 1.0), (1, -1.0)):
-            cover = ahead & (np.abs(sgn * cr - radius) < rr)
-            T[cols, side] = np.minimum(T[cols, side], np.min(np.where(cover, reach, np.inf), axis=0))
+            cover = np.abs(sgn * cr - rad) < rr
+            T[pd, pb, side] = np.minimum(T[pd, pb, side], np.min(np.where(cover, reach, np.inf), axis=1))
         k_done = k
-        # wider rounds only pay when a few bins are left open (in open space, more blockers close none)
-        open_ = np.isinf(T).any(axis=1)
-        n_open = int(open_.sum())
-        if n_open == 0 or n_open > BINS // 4 or k >= prob.ncirc:
+        if k >= prob.ncirc:
             break
-        cols = np.nonzero(open_)[0]
-    if disk >= 0 and not prob.is_point[disk]:
-        prob.ensure_arcs([disk])
-        base = prob.arc_base(disk)
-    if disk >= 0 and not prob.is_point[disk] and len(prob.run_start):
+        # wider rounds only pay when not too many bins are left open (in open space, more blockers
+        # close none)
+        still = np.isinf(T[pd, pb]).any(axis=1)
+        n_open = np.bincount(pd[still], minlength=nd)
+        still &= n_open[pd] <= OPEN_MAX
+        pd, pb = pd[still], pb[still]
+        if not len(pd):
+            break
+    pos = np.nonzero((disks >= 0) & ~prob.is_point[np.maximum(disks, 0)])[0]
+    if len(pos):
+        prob.ensure_arcs(disks[pos])
+    if len(pos) and len(prob.run_start):
+        base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None]
         # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
         # run has no valid row (bins that straddle angle 0 are left alone)
         for side, shift in ((0, -0.5 * math.pi), (1, 0.5 * math.pi)):
@@ -124,13 +141,21 @@ def reach_table(prob, center, radius, disk=-1):
             jj = np.maximum(j, 0)
             # (strictly: a run is open, its end angles are free)
             inside = (j >= 0) & (prob.run_start[jj] < ka - 1e-9) & (prob.run_end[jj] > kb + 1e-9) & (tb <= _TWO_PI)
-            T[inside, side] = 0.0
+            sub = T[pos, :, side]
+            sub[inside] = 0.0
+            T[pos, :, side] = sub
     return T
 
 
 def rows_reachable(prob, T, center, dep, arr):
     """Whether each candidate segment ``dep -> arr`` (tangent at ``dep`` to the disk at ``center``)
     is shorter than its bin's reach (rows where this is False are surely blocked)."""
+    return rows_reachable_of(prob, T[None], np.zeros(len(dep), dtype=np.int64), center, dep, arr)
+
+
+def rows_reachable_of(prob, T, a, center, dep, arr):
+    """:func:`rows_reachable` with several tables ``T`` ``(n, BINS, 2)``: row ``r`` is tangent to
+    the disk at ``center[r]`` (or ``center``) and uses table ``a[r]``."""
     if np.isinf(T).all():
         return np.ones(len(dep), dtype=bool)
     D = arr - dep
@@ -141,42 +166,56 @@ def rows_reachable(prob, T, center, dep, arr):
     side = np.where(n[:, 0] * D[:, 1] - n[:, 1] * D[:, 0] >= 0.0, 0, 1)
     # the largest reach of the bin and its two neighbours: a direction computed from rounded points
     # may fall one bin off (only for segments near the margin in length, which are kept anyway)
-    Tw = np.maximum(np.maximum(T, np.roll(T, 1, axis=0)), np.roll(T, -1, axis=0))
-    return L < Tw[b, side] + margin(prob)
+    Tw = np.maximum(np.maximum(T, np.roll(T, 1, axis=1)), np.roll(T, -1, axis=1))
+    return L < Tw[a, b, side] + margin(prob)
 
 
 def candidate_disks(prob, T, center, radius, disks):
     """The disks of ``disks`` that may hold the far end of a segment shorter than its reach."""
     if len(disks) == 0 or np.isinf(T).all():
         return disks
+    _, j = candidate_pairs(prob, T[None], np.asarray(center, dtype=float)[None], np.array([float(radius)]),
+                           np.array([-1]), disks)
+    return disks[j]
+
+
+def candidate_pairs(prob, T, centers, radii, own, disks=None):
+    """:func:`candidate_disks` of several tables at once: the pairs ``(a, j)`` (sorted) such that
+    table ``a`` (centre ``centers[a]``, radius ``radii[a]``, disk ``own[a]`` or -1) may have a row
+    shorter than its reach ending on disk ``disks[j]`` (default: every disk; ``own[a]`` excluded)."""
+    if disks is None:
+        disks = np.arange(prob.m)
+    nd = len(T)
+    if len(disks) == 0 or nd == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
     finite = np.isfinite(T)
-    open_bins = (~finite).any(axis=1)
+    open_bins = (~finite).any(axis=2)  # (n, BINS)
     Rmax = float(prob.R.max()) if prob.m else 0.0
-    tf = float(T[finite].max()) if finite.any() else 0.0
-    rho = math.sqrt(radius * radius + tf * tf) + Rmax + 2 * m
-    C = prob.C[disks]
-    dx = C - center
-    d = np.hypot(dx[:, 0], dx[:, 1])
-    keep = d <= rho
-    if open_bins.any():
-        Rs = radius + prob.R[disks]
-        far = ~keep
-        if open_bins.all():
-            keep[:] = True
-        elif far.any():
-            df, Rf = d[far], Rs[far]
-            phi = np.arctan2(dx[far, 1], dx[far, 0])
-            wide = df <= Rf * (1 + 1e-9) + m
-            al = np.arcsin(np.minimum(1.0, Rf / np.maximum(df, 1e-300))) + 1e-9
-            dpsi = _TWO_PI / BINS
-            ba = np.floor((phi - al) / dpsi).astype(np.int64) - 1
-            bb = np.floor((phi + al) / dpsi).astype(np.int64) + 1
-            # open bins counted over three turns, so that a cone through angle 0 is one range
-            cum = np.concatenate([[0], np.cumsum(np.tile(open_bins, 3))])
-            span = bb - ba >= BINS
-            ba_c = np.clip(ba + BINS, 0, 3 * BINS)
-            bb_c = np.clip(bb + BINS + 1, 0, 3 * BINS)
-            hit = cum[bb_c] - cum[ba_c] > 0
-            keep[far] = wide | span | hit
-    return disks[keep]
+    tf = np.where(finite, T, 0.0).max(axis=(1, 2))
+    rho = np.sqrt(radii * radii + tf * tf) + Rmax + 2 * m
+    dx = prob.C[disks][None] - centers[:, None, :]  # (n, k, 2)
+    d = np.hypot(dx[..., 0], dx[..., 1])
+    keep = d <= rho[:, None]
+    keep[open_bins.all(axis=1)] = True  # includes the tables with no finite reach at all
+    far = ~keep & open_bins.any(axis=1)[:, None]
+    if far.any():
+        ai, ji = np.nonzero(far)
+        df = d[ai, ji]
+        Rf = radii[ai] + prob.R[disks[ji]]
+        phi = np.arctan2(dx[ai, ji, 1], dx[ai, ji, 0])
+        wide = df <= Rf * (1 + 1e-9) + m
+        al = np.arcsin(np.minimum(1.0, Rf / np.maximum(df, 1e-300))) + 1e-9
+        dpsi = _TWO_PI / BINS
+        ba = np.floor((phi - al) / dpsi).astype(np.int64) - 1
+        bb = np.floor((phi + al) / dpsi).astype(np.int64) + 1
+        # open bins counted over three turns, so that a cone through angle 0 is one range
+        cum = np.concatenate([np.zeros((nd, 1), dtype=np.int64), np.cumsum(np.tile(open_bins, (1, 3)), axis=1)],
+                             axis=1)
+        span = bb - ba >= BINS
+        ba_c = np.clip(ba + BINS, 0, 3 * BINS)
+        bb_c = np.clip(bb + BINS + 1, 0, 3 * BINS)
+        hit = cum[ai, bb_c] - cum[ai, ba_c] > 0
+        keep[ai, ji] = wide | span | hit
+    keep &= disks[None] != own[:, None]
+    return np.nonzero(keep)

@@ -1,0 +1,195 @@
+"""The lazy search's disk tables: the candidate tangent segments leaving a disk, built in batches.
+
+A disk's *table* holds every candidate tangent segment with an end on the disk (bitangents to the
+other disks, the goal's tangents) whose tangent points are both free and which is not provably
+blocked (longer than its reach, :mod:`.reach`, or blocked near one of its ends); the search tests
+the rest for collisions lazily. A table is a pure function of the disk, so several are built at once
+(:func:`build_tables`): a batch costs about as many array operations as one table, and the search
+asks for the tables of the disks it is about to expand together (see :meth:`.lazy._Lazy.table`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit
+from .reach import candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
+
+_GOAL = -2
+_START = -1
+#: the per-row arrays of a table
+_ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own")
+
+
+def _bitangents_of(C, R, i, J):
+    """Bitangents of disk ``i`` with each disk of ``J`` (``i`` not in ``J``).
+
+    Computed for the pairs ``(min, max)`` with :func:`.geometry._bitangent_angles`,
+    like :func:`.geometry._bitangents`, so the tangent points equal the full graph's. Returns
+    ``(lo, hi, typ, t_lo, t_hi)`` (type 0/1 outer, 2/3 inner).
+    """
+    return _bitangent_angles(C, R, np.minimum(i, J), np.maximum(i, J))
+
+
+class _Table:
+    """Candidate tangent segments leaving one disk (or the start), both tangent points free."""
+
+    __slots__ = ("theta", "left", "right", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "h",
+                 "seg", "A", "B", "status", "beg", "end", "own", "best", "row_of")
+
+
+def _prefilter(prob, rows, reachable):
+    """Keep the rows (dict of arrays) no longer than their reach (:mod:`.reach`) and not blocked
+    near one of their ends (one vectorised test): the others are blocked."""
+    keep = reachable
+    ii = np.nonzero(keep)[0]
+    keep[ii] = prob.segments_free_batch(rows["A"][ii], rows["B"][ii], ends_only=True)
+    return {k: v[keep] for k, v in rows.items()}
+
+
+def _finish(t, G, n):
+    t.h = np.linalg.norm(t.arr - G, axis=1)
+    t.status = np.full(n, -1, dtype=np.int8)
+    # best[r]: the least g + arc with which an expanded node of this disk reaches the tangent
+    # point of row r; row_of: the row whose own end is a given node (see :meth:`.lazy._Lazy.search`)
+    t.best = np.full(n, math.inf)
+    return t
+
+
+def build_tables(lz, disks):
+    """Build the tables of ``disks`` (distinct, none built yet) into ``lz.tables``, all at once."""
+    prob = lz.prob
+    C, R, m, G = prob.C, prob.R, lz.m, lz.G
+    disks = np.asarray(disks, dtype=np.int64)
+    nd = len(disks)
+    Cd, Rd = C[disks], R[disks]
+    pos = ~prob.is_point[disks]
+    prob.ensure_arcs(disks[pos])
+    # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
+    T = reach_tables(prob, Cd, Rd, disks)
+    a, J = candidate_pairs(prob, T, Cd, Rd, disks)
+    own = disks[a]
+    lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
+    own = disks[a]
+    i_lo = lo == own
+    other = np.where(i_lo, hi, lo)
+    th_i = np.where(i_lo, tlo, thi)
+    th_o = np.where(i_lo, thi, tlo)
+    # row filters, cheapest first: this disk's end free, the segment within its reach, then the
+    # far end free (which builds the far disks' blocked runs: only those of reachable rows)
+    ok = prob.ends_valid(own, th_i)
+    ao, oo = a[ok], other[ok]
+    ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
+                               C[oo] + R[oo][:, None] * _unit(th_o[ok]))
+    ok[ok] = prob.ends_valid(other[ok], th_o[ok])
+    lo, hi, typ, i_lo, other, th_i, th_o, a, own = (
+        lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok], own[ok])
+    seg = (lo * m + hi) * 4 + typ
+    # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
+    dep = C[own] + R[own][:, None] * _unit(th_i)
+    arr = C[other] + R[other][:, None] * _unit(th_o)
+    A = np.where(i_lo[:, None], dep, arr)
+    B = np.where(i_lo[:, None], arr, dep)
+    # the goal's tangents of the disks (segment from G to the tangent point, as in the full graph)
+    gq, gd, gt = _point_tangents(G, C, R, disks)
+    okg = prob.ends_valid(gd, gt)
+    gq, gd, gt = gq[okg], gd[okg], gt[okg]
+    where = np.full(m, -1, dtype=np.int64)
+    where[disks] = np.arange(nd)
+    ga = where[gd]
+    ng = len(gt)
+    Gs = np.repeat(G[None], ng, axis=0)
+    rows = {
+        "theta": np.concatenate([th_i, gt]),
+        "length": np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - G, axis=1)]),
+        "tgt": np.concatenate([lz.node_key(seg, np.where(i_lo, 1, 0), other), np.full(ng, _GOAL)]),
+        "tgt_disk": np.concatenate([other, np.full(ng, -1)]),
+        "tgt_theta": np.concatenate([th_o, np.zeros(ng)]),
+        "dep": np.concatenate([dep, gq]),
+        "arr": np.concatenate([arr, Gs]),
+        "seg": np.concatenate([seg, _goal_keys(lz, gd)]),
+        # the node at this disk's end (positive radius)
+        "own": np.concatenate([seg * 2 + np.where(i_lo, 0, 1), np.full(ng, -1)]),
+        "A": np.concatenate([A, Gs]),
+        "B": np.concatenate([B, gq]),
+        "a": np.concatenate([a, ga]),
+    }
+    rows = _prefilter(prob, rows, rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"]))
+    # per table: its bitangents, then its goal tangents (stable)
+    order = np.argsort(rows["a"], kind="stable")
+    rows = {k: v[order] for k, v in rows.items()}
+    cut = np.searchsorted(rows["a"], np.arange(nd + 1))
+    base = prob.arcs.slot[disks] * _KEY
+    keys = base[rows["a"]] + rows["theta"]
+    left = np.searchsorted(prob.run_start, keys, side="left")
+    right = np.searchsorted(prob.run_start, keys, side="right")
+    beg = np.searchsorted(prob.run_start, base - 1.5, side="left").tolist()
+    end = np.searchsorted(prob.run_start, base + 7.5, side="left").tolist()
+    h = np.linalg.norm(rows["arr"] - G, axis=1)
+    pos = pos.tolist()
+    for k, disk in enumerate(disks.tolist()):
+        s0, s1 = int(cut[k]), int(cut[k + 1])
+        t = _Table()
+        for name in _ROWS:
+            setattr(t, name, rows[name][s0:s1])
+        n = s1 - s0
+        t.h = h[s0:s1]
+        t.status = np.full(n, -1, dtype=np.int8)
+        t.best = np.full(n, math.inf)
+        if pos[k]:
+            t.left, t.right, t.beg, t.end = left[s0:s1], right[s0:s1], beg[k], end[k]
+            t.row_of = dict(zip(t.own.tolist(), range(n)))
+        else:
+            t.row_of = {}
+        lz.tables[disk] = t
+
+
+def _goal_keys(lz, gd):
+    """Segment keys ``kG + 2 disk + rank`` of the goal tangents of disks ``gd`` (in the order of
+    :func:`.geometry._point_tangents`: the rank of a tangent among the valid ones of its disk)."""
+    first = {}
+    out = np.empty(len(gd), dtype=np.int64)
+    for i, d in enumerate(gd.tolist()):
+        r = first.get(d, 0)
+        first[d] = r + 1
+        out[i] = lz.kG + 2 * d + r
+    return out
+
+
+def start_table(lz):
+    """The table of the start: its tangents to every disk, and the direct segment to the goal."""
+    prob = lz.prob
+    C, R, m, S, G = prob.C, prob.R, lz.m, lz.S, lz.G
+    t = _Table()
+    T = reach_table(prob, S, 0.0)
+    if m:
+        from .reach import candidate_disks
+
+        Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
+        # within reach first: the end test builds the blocked runs of the disks it looks at
+        ok = rows_reachable(prob, T, S, np.repeat(S[None], len(Qs), axis=0), Qs)
+        ok[ok] = prob.ends_valid(ds[ok], ts[ok])
+        Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
+    else:
+        Qs, ds, ts = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
+    n = len(Qs)
+    seg = lz.kS + np.arange(n + 1)
+    dep = np.repeat(S[None], n + 1, axis=0)
+    arr = np.concatenate([Qs, G[None]])
+    rows = {
+        "theta": np.zeros(n + 1),
+        "tgt": np.concatenate([lz.node_key(seg[:n], np.ones(n, dtype=np.int64), ds), [_GOAL]]),
+        "tgt_disk": np.concatenate([ds, [-1]]),
+        "tgt_theta": np.concatenate([ts, [0.0]]),
+        "arr": arr, "dep": dep, "A": dep, "B": arr,
+        "length": np.linalg.norm(arr - dep, axis=1),
+        "seg": seg,
+        "own": np.full(n + 1, -1),
+    }
+    rows = _prefilter(prob, rows, rows_reachable(prob, T, S, dep, arr))
+    for name in _ROWS:
+        setattr(t, name, rows[name])
+    t.row_of = {}
+    return _finish(t, G, len(t.theta))
