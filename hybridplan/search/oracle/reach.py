@@ -36,7 +36,7 @@ from .geometry import _KEY, _TWO_PI
 #: number of direction bins of a reach table
 BINS = 256
 #: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
-NEAR = (24, 96)
+NEAR = (24, 96, 384)
 #: a table with more open bins than this after a round is not bounded by the next round
 OPEN_MAX = BINS // 2
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
@@ -91,40 +91,24 @@ def reach_tables(prob, centers, radii, disks):
     m = margin(prob)
     dpsi = _TWO_PI / BINS
     cs, sn = _bin_dirs()
-    # the (table, bin) pairs still open, bounded round by round by more circles
-    pd, pb = np.divmod(np.arange(nd * BINS), BINS)
+    Tf = T.reshape(-1)
+    sel = np.arange(nd)
     k_done = 0
     for k_near in NEAR:
         k = min(k_near, prob.ncirc)
-        sel, inv = np.unique(pd, return_inverse=True)
         _, idx = circ.query(centers[sel], k=k)
         # a wider round adds only the circles beyond the previous round's
         idx = np.asarray(idx).reshape(len(sel), -1)[:, k_done:]
-        r = prob.R[idx] - prob.eps - m
-        valid = (idx != disks[sel][:, None]) & (r > 0)
-        dx = prob.C[idx] - centers[sel][:, None, :]  # (tables, K, 2)
-        slack = (0.5 * dpsi) * np.hypot(dx[..., 0], dx[..., 1])
-        rr = (r - slack)[inv]  # (pairs, K)
-        slack = slack[inv]
-        c, s_ = cs[pb][:, None], sn[pb][:, None]
-        dxp, dyp = dx[inv, :, 0], dx[inv, :, 1]
-        tau = dxp * c + dyp * s_
-        cr = dxp * s_ - dyp * c  # n_+ . dx, with n_+ = u(psi - pi / 2)
-        reach = np.where((tau - slack >= m) & valid[inv], tau + slack, np.inf)
-        rad = radii[pd][:, None]
-        for side, sgn in ((0, 1.0), (1, -1.0)):
-            cover = np.abs(sgn * cr - rad) < rr
-            T[pd, pb, side] = np.minimum(T[pd, pb, side], np.min(np.where(cover, reach, np.inf), axis=1))
+        _cover_bins(prob, Tf, centers, radii, disks, np.repeat(sel, idx.shape[1]), idx.reshape(-1), m,
+                    None if k_done == 0 else np.isinf(T))
         k_done = k
         if k >= prob.ncirc:
             break
         # wider rounds only pay when not too many bins are left open (in open space, more blockers
         # close none)
-        still = np.isinf(T[pd, pb]).any(axis=1)
-        n_open = np.bincount(pd[still], minlength=nd)
-        still &= n_open[pd] <= OPEN_MAX
-        pd, pb = pd[still], pb[still]
-        if not len(pd):
+        n_open = np.isinf(T[sel]).any(axis=2).sum(axis=1)
+        sel = sel[(n_open > 0) & (n_open <= OPEN_MAX)]
+        if not len(sel):
             break
     pos = np.nonzero((disks >= 0) & ~prob.is_point[np.maximum(disks, 0)])[0]
     if len(pos):
@@ -145,6 +129,64 @@ def reach_tables(prob, centers, radii, disks):
             sub[inside] = 0.0
             T[pos, :, side] = sub
     return T
+
+
+def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
+    """Lower the reaches ``Tf`` (flat ``(tables, BINS, 2)``) by circles ``ci`` of tables ``tb``.
+
+    A circle covers the bins of a side where ``|s cr - R| < r - slack`` and ``tau - slack >= m`` at
+    the bin's centre (module docstring), which lie in one interval of directions: ``sin(psi - phi)``
+    in ``s (R -+ (r - slack)) / D`` with ``cos(psi - phi) > 0``. Only the bins of that interval
+    (widened by a bin either way against rounding) are evaluated, with the conditions themselves,
+    so the reaches are those of a test of every bin. With ``open_`` (``(tables, BINS, 2)``, the
+    open bins) only the intervals that meet an open bin of their side are evaluated (the finite
+    bins then keep the bounds they have: any bound is valid).
+    """
+    dpsi = _TWO_PI / BINS
+    cs, sn = _bin_dirs()
+    r = prob.R[ci] - prob.eps - m
+    dx = prob.C[ci] - centers[tb]
+    D = np.hypot(dx[:, 0], dx[:, 1])
+    slack = (0.5 * dpsi) * D
+    rr = r - slack
+    ok = (ci != disks[tb]) & (r > 0) & (rr > 0) & (D > 0)
+    tb, dx, D, slack, rr = tb[ok], dx[ok], D[ok], slack[ok], rr[ok]
+    rad = radii[tb]
+    phi = np.arctan2(dx[:, 1], dx[:, 0])
+    parts = []
+    for side, sgn in ((0, 1.0), (1, -1.0)):
+        lo = (rad - rr) / D if sgn > 0 else -(rad + rr) / D
+        hi = (rad + rr) / D if sgn > 0 else -(rad - rr) / D
+        q = np.nonzero((lo < 1.0) & (hi > -1.0))[0]
+        a0 = phi[q] + np.arcsin(np.clip(lo[q], -1.0, 1.0))
+        a1 = phi[q] + np.arcsin(np.clip(hi[q], -1.0, 1.0))
+        b0 = np.floor(a0 / dpsi - 0.5).astype(np.int64) - 1
+        b1 = np.ceil(a1 / dpsi - 0.5).astype(np.int64) + 1
+        cnt = np.minimum(b1 - b0 + 1, BINS)
+        if open_ is not None:
+            # open bins of this side counted over three turns: an interval is one range of them
+            cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64),
+                                  np.cumsum(np.tile(open_[:, :, side], (1, 3)), axis=1)], axis=1)
+            t, lo_b = tb[q], np.clip(b0 + BINS, 0, 2 * BINS)
+            hit = cum[t, lo_b + cnt] - cum[t, lo_b] > 0
+            q, b0, cnt = q[hit], b0[hit], cnt[hit]
+        parts.append((q, b0, cnt, side, sgn))
+    q = np.concatenate([p[0] for p in parts])
+    b0 = np.concatenate([p[1] for p in parts])
+    cnt = np.concatenate([p[2] for p in parts])
+    side = np.concatenate([np.full(len(p[0]), p[3]) for p in parts])
+    sgn = np.concatenate([np.full(len(p[0]), p[4]) for p in parts])
+    # one element per (circle, side, bin) of the intervals
+    e = np.repeat(np.arange(len(q)), cnt)
+    b = (np.repeat(b0, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)) % BINS
+    p = q[e]
+    dxx, dyy, sl = dx[p, 0], dx[p, 1], slack[p]
+    c, s_ = cs[b], sn[b]
+    tau = dxx * c + dyy * s_
+    cr = dxx * s_ - dyy * c  # n_+ . dx, with n_+ = u(psi - pi / 2)
+    cover = (tau - sl >= m) & (np.abs(sgn[e] * cr - rad[p]) < rr[p])
+    flat = (tb[p] * BINS + b) * 2 + side[e]
+    np.minimum.at(Tf, flat[cover], (tau + sl)[cover])
 
 
 def rows_reachable(prob, T, center, dep, arr):
@@ -182,40 +224,51 @@ def candidate_disks(prob, T, center, radius, disks):
 def candidate_pairs(prob, T, centers, radii, own, disks=None):
     """:func:`candidate_disks` of several tables at once: the pairs ``(a, j)`` (sorted) such that
     table ``a`` (centre ``centers[a]``, radius ``radii[a]``, disk ``own[a]`` or -1) may have a row
-    shorter than its reach ending on disk ``disks[j]`` (default: every disk; ``own[a]`` excluded)."""
+    shorter than its reach ending on disk ``disks[j]`` (default: every disk; ``own[a]`` excluded).
+
+    A segment from table ``a``'s disk to disk ``j`` (centre distance ``d``, radii sum ``Rs < d``)
+    points within ``asin(Rs / d)`` of the centres' direction and is at least ``sqrt(d^2 - Rs^2)``
+    long; :func:`rows_reachable` keeps it only if it is shorter than the largest reach of its bin and
+    the two next to it (plus the margin). So disk ``j`` is kept only if some bin of its direction
+    cone, widened by the rounding bin and those neighbours, has a reach above that length (the
+    largest reach over the cone is read from a sparse table of window maxima, over three turns so
+    that a cone through angle 0 is one range).
+    """
     if disks is None:
         disks = np.arange(prob.m)
     nd = len(T)
     if len(disks) == 0 or nd == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
-    finite = np.isfinite(T)
-    open_bins = (~finite).any(axis=2)  # (n, BINS)
-    Rmax = float(prob.R.max()) if prob.m else 0.0
-    tf = np.where(finite, T, 0.0).max(axis=(1, 2))
-    rho = np.sqrt(radii * radii + tf * tf) + Rmax + 2 * m
-    dx = prob.C[disks][None] - centers[:, None, :]  # (n, k, 2)
-    d = np.hypot(dx[..., 0], dx[..., 1])
-    keep = d <= rho[:, None]
-    keep[open_bins.all(axis=1)] = True  # includes the tables with no finite reach at all
-    far = ~keep & open_bins.any(axis=1)[:, None]
-    if far.any():
-        ai, ji = np.nonzero(far)
-        df = d[ai, ji]
-        Rf = radii[ai] + prob.R[disks[ji]]
+    keep = np.ones((nd, len(disks)), dtype=bool)
+    bounded = ~np.isinf(T).all(axis=(1, 2))
+    if bounded.any():
+        ab = np.nonzero(bounded)[0]
+        # window maxima of the reach (both sides) over three turns: lv[l][b] = max T[b : b + 2^l]
+        lv = [np.tile(np.maximum(T[ab, :, 0], T[ab, :, 1]), (1, 3))]
+        while (1 << len(lv)) <= BINS:
+            w = 1 << (len(lv) - 1)
+            nxt = lv[-1].copy()
+            np.maximum(nxt[:, :-w], lv[-1][:, w:], out=nxt[:, :-w])
+            lv.append(nxt)
+        lv = np.stack(lv)
+        dx = prob.C[disks][None] - centers[ab][:, None, :]  # (tables, disks, 2)
+        d = np.hypot(dx[..., 0], dx[..., 1])
+        Rs = radii[ab][:, None] + prob.R[disks][None]
+        ai, ji = np.nonzero(d > Rs * (1 + 1e-9) + m)  # the others overlap (or touch): kept
+        df, Rf = d[ai, ji], Rs[ai, ji]
         phi = np.arctan2(dx[ai, ji, 1], dx[ai, ji, 0])
-        wide = df <= Rf * (1 + 1e-9) + m
-        al = np.arcsin(np.minimum(1.0, Rf / np.maximum(df, 1e-300))) + 1e-9
+        al = np.arcsin(np.minimum(1.0, Rf / df)) + 1e-9
         dpsi = _TWO_PI / BINS
-        ba = np.floor((phi - al) / dpsi).astype(np.int64) - 1
-        bb = np.floor((phi + al) / dpsi).astype(np.int64) + 1
-        # open bins counted over three turns, so that a cone through angle 0 is one range
-        cum = np.concatenate([np.zeros((nd, 1), dtype=np.int64), np.cumsum(np.tile(open_bins, (1, 3)), axis=1)],
-                             axis=1)
-        span = bb - ba >= BINS
-        ba_c = np.clip(ba + BINS, 0, 3 * BINS)
-        bb_c = np.clip(bb + BINS + 1, 0, 3 * BINS)
-        hit = cum[ai, bb_c] - cum[ai, ba_c] > 0
-        keep[ai, ji] = wide | span | hit
+        lo = np.floor((phi - al) / dpsi).astype(np.int64) - 2 + BINS
+        hi = np.floor((phi + al) / dpsi).astype(np.int64) + 2 + BINS
+        ln = hi - lo + 1
+        span = ln >= BINS
+        lo, hi = np.clip(lo, 0, 3 * BINS - 1), np.clip(hi, 0, 3 * BINS - 1)
+        ln = np.maximum(hi - lo + 1, 1)
+        lev = np.frexp(ln)[1] - 1  # floor(log2(ln))
+        top = np.maximum(lv[lev, ai, lo], lv[lev, ai, hi - (1 << lev) + 1])
+        lmin = np.sqrt(np.maximum(df * df - Rf * Rf, 0.0)) * (1 - 1e-9)
+        keep[ab[ai], ji] = span | (lmin < top + 2 * m)
     keep &= disks[None] != own[:, None]
     return np.nonzero(keep)
