@@ -737,3 +737,88 @@ def test_dominance_pruning_changes_no_answer(sc_args, monkeypatch):
     assert pruned.status == plain.status == "solved"
     assert math.isclose(pruned.length, plain.length, rel_tol=1e-12)
     assert counts[0] > 0 and counts[1] == 0
+
+
+def _every_bin_reach(prob, center, radius, disk, idx):
+    """Reach table bounded by circles ``idx``, every bin tested (the reach module's conditions)."""
+    from hybridplan.search.oracle import reach
+
+    m = reach.margin(prob)
+    dpsi = 2 * math.pi / reach.BINS
+    psi = (np.arange(reach.BINS) + 0.5) * dpsi
+    cs, sn = np.cos(psi), np.sin(psi)
+    idx = idx[idx != disk]
+    r = prob.R[idx] - prob.eps - m
+    idx, r = idx[r > 0], r[r > 0]
+    dx = prob.C[idx] - center
+    slack = (0.5 * dpsi) * np.hypot(dx[:, 0], dx[:, 1])[:, None]
+    tau = dx[:, :1] * cs + dx[:, 1:] * sn
+    cr = dx[:, :1] * sn - dx[:, 1:] * cs
+    T = np.full((reach.BINS, 2), np.inf)
+    for side, sgn in ((0, 1.0), (1, -1.0)):
+        cover = (tau - slack >= m) & (np.abs(sgn * cr - radius) < r[:, None] - slack)
+        T[:, side] = np.min(np.where(cover, tau + slack, np.inf), axis=0)
+    return T
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_reach_by_intervals_equals_every_bin(k, monkeypatch):
+    """The reach tables, built by evaluating each circle on the bins of its direction interval
+    only, equal the tables of the same circles tested on every bin (bit for bit)."""
+    from hybridplan.search.oracle import problem, reach
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    monkeypatch.setattr(reach, "NEAR", (40,))  # one round: the same blockers for both
+    sc = list(_reach_worlds())[k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    circ, _ = reach._trees(prob)
+    disks = rng.choice(prob.m, 10, replace=False)
+    # arcs never lower a reach below 0 and only set bins to 0: compare where they do not
+    T = reach.reach_tables(prob, prob.C[disks], prob.R[disks], -np.ones(len(disks), dtype=np.int64))
+    n_fin = 0
+    for a, d in enumerate(disks):
+        _, idx = circ.query(prob.C[d], k=min(40, prob.ncirc))
+        ref = _every_bin_reach(prob, prob.C[d], float(prob.R[d]), -1, np.atleast_1d(idx))
+        assert np.array_equal(T[a], ref)
+        n_fin += int(np.isfinite(ref).sum())
+    assert n_fin > 1000  # not vacuous
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_tables_do_not_depend_on_their_batch(k, monkeypatch):
+    """A disk's table built alone equals the one built in a batch with other disks."""
+    from hybridplan.search.oracle import lazy, problem, reach, tables
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = list(_reach_worlds())[k]
+    rng = np.random.default_rng(k)
+    prob, S, G = problem.prepare(sc, 1e-10)
+    disks = [int(d) for d in rng.choice(prob.m, 12, replace=False)]
+    one = lazy._Lazy(prob, S, G)
+    for d in disks:
+        tables.build_tables(one, [d])
+    batch = lazy._Lazy(*problem.prepare(sc, 1e-10))
+    tables.build_tables(batch, disks[::-1])
+    n_rows = 0
+    for d in disks:
+        t1, t2 = one.tables[d], batch.tables[d]
+        for name in tables._ROWS + ("h",):
+            assert np.array_equal(getattr(t1, name), getattr(t2, name)), name
+        n_rows += len(t1.theta)
+    assert n_rows > 50
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_lazy_equals_full_with_narrow_reach_rounds(seed, monkeypatch):
+    """Reach bounds from few blockers per round (several rounds, the later ones only on the
+    intervals that meet an open bin) and batched tables change no answer, on circle worlds with and
+    without clearance and on mixed worlds (polygons)."""
+    from hybridplan import random_scenario
+    from hybridplan.search.oracle import lazy, reach
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    monkeypatch.setattr(reach, "NEAR", (3, 8, 20))
+    monkeypatch.setattr(lazy, "TABLE_BATCH", 1 + seed % 3 * 4)
+    _same_answer(random_scenario(120 + 20 * seed, seed=seed, clearance=0.3 * (seed % 2)))
+    _same_answer(mixed_world(seed))
