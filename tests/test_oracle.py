@@ -822,3 +822,44 @@ def test_lazy_equals_full_with_narrow_reach_rounds(seed, monkeypatch):
     monkeypatch.setattr(lazy, "TABLE_BATCH", 1 + seed % 3 * 4)
     _same_answer(random_scenario(120 + 20 * seed, seed=seed, clearance=0.3 * (seed % 2)))
     _same_answer(mixed_world(seed))
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_near_test_of_table_rows_is_exact(k, monkeypatch):
+    """Rows proved free at table build (their blockers all among the nearest circles) are free by
+    brute force over every circle, and the rows it drops as blocked are blocked. With polygons
+    (world 3) no row is proved free there: the polygons are left to the search's test."""
+    from hybridplan.search.oracle import lazy, problem, reach, tables
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    monkeypatch.setattr(tables, "NEAR_TEST", 12)  # small: both covered and uncovered rows
+    sc = list(_reach_worlds())[k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    disks = rng.choice(prob.m, 10, replace=False)
+    lz = lazy._Lazy(prob, S, G)
+    seen = {}
+    real = tables._near_test
+
+    def spy(prob_, rows, Cd):
+        out = real(prob_, rows, Cd)
+        kept = set(out["seg"].tolist())
+        seen["dropped"] = np.array([s not in kept for s in rows["seg"].tolist()])
+        seen["rows"] = rows
+        return out
+
+    monkeypatch.setattr(tables, "_near_test", spy)
+    tables.build_tables(lz, disks)
+    n_free = 0
+    for d in disks:
+        t = lz.tables[int(d)]
+        free = t.status == 1
+        assert not np.any(_brute_blocked(prob, t.A[free], t.B[free]))
+        if not prob.polys:
+            assert np.all(prob.segments_free(t.A[free], t.B[free]))
+        n_free += int(free.sum())
+    rows, dropped = seen["rows"], seen["dropped"]
+    assert np.all(_brute_blocked(prob, rows["A"][dropped], rows["B"][dropped]))
+    status = np.concatenate([lz.tables[int(d)].status for d in disks])
+    assert dropped.any() and np.any(status < 0)
+    assert n_free == 0 if prob.polys else n_free > 0

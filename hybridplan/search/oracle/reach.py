@@ -38,7 +38,7 @@ BINS = 256
 #: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
 NEAR = (24, 96, 384)
 #: a table with more open bins than this after a round is not bounded by the next round
-OPEN_MAX = BINS // 2
+OPEN_MAX = BINS
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
 MIN_DISKS = 150
 

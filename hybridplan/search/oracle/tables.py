@@ -15,10 +15,12 @@ import math
 import numpy as np
 
 from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit
-from .reach import candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
+from .reach import _trees, candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
 
 _GOAL = -2
 _START = -1
+#: circles looked up around each disk for the exact test of its short rows (:func:`_near_test`)
+NEAR_TEST = 96
 #: the per-row arrays of a table
 _ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own")
 
@@ -46,6 +48,60 @@ def _prefilter(prob, rows, reachable):
     keep = reachable
     ii = np.nonzero(keep)[0]
     keep[ii] = prob.segments_free_batch(rows["A"][ii], rows["B"][ii], ends_only=True)
+    return {k: v[keep] for k, v in rows.items()}
+
+
+def _near_test(prob, rows, Cd):
+    """Collision-test the rows (dict of arrays) whose possible blockers are all among the
+    :data:`NEAR_TEST` circles nearest to their table's disk, and drop the blocked ones.
+
+    Every point of a row is within ``rho = max(|A - C|, |B - C|)`` of the disk's centre ``C``, so a
+    circle that blocks it has its centre within ``rho + Rmax`` of ``C``; when fewer than all the
+    nearest circles are that close, they include every such circle. Each row is tested against
+    those, with the arithmetic of :meth:`.problem._Problem.segments_free_batch` (which tests a
+    superset of the same blockers): the same answer. The other rows are screened near their ends
+    (:func:`_prefilter`) and left to the search's lazy test. Adds ``status``: 1 for the rows proved
+    free (with no polygon to test), -1 for the rows still to be tested.
+    """
+    n = len(rows["a"])
+    status = np.full(n, -1, dtype=np.int8)
+    if prob.ncirc == 0 or n == 0:
+        rows["status"] = status
+        return _prefilter(prob, rows, np.ones(n, dtype=bool))
+    circ, _ = _trees(prob)
+    K = min(NEAR_TEST, prob.ncirc)
+    dist, idx = circ.query(Cd, k=K)
+    dist, idx = np.asarray(dist).reshape(len(Cd), K), np.asarray(idx).reshape(len(Cd), K)
+    a, A, B = rows["a"], rows["A"], rows["B"]
+    ctr = Cd[a]
+    rho = np.maximum(np.hypot(A[:, 0] - ctr[:, 0], A[:, 1] - ctr[:, 1]),
+                     np.hypot(B[:, 0] - ctr[:, 0], B[:, 1] - ctr[:, 1]))
+    bound = rho + float(prob.R[: prob.ncirc].max()) + 1e-9 * prob.scale
+    kr = np.sum(dist[a] < bound[:, None], axis=1)
+    covered = (kr < K) | (K == prob.ncirc)
+    ii = np.nonzero(covered)[0]
+    cnt = kr[ii]
+    own = np.repeat(ii, cnt)
+    col = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    disk = idx[a[own], col]
+    D = B - A
+    L = np.sqrt(np.einsum("ij,ij->i", D, D))
+    sr = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])[own]
+    dr = prob._disk_rows()[disk]
+    wx = dr[:, 0] - sr[:, 0]
+    wy = dr[:, 1] - sr[:, 1]
+    t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
+    qx = wx - t * sr[:, 2]
+    qy = wy - t * sr[:, 3]
+    blocked = np.zeros(n, dtype=bool)
+    blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
+    if not prob.polys:
+        status[covered] = 1  # the blocked ones are dropped below
+    rows["status"] = status
+    # the rows not covered: screened near their ends
+    keep = ~blocked
+    unc = np.nonzero(keep & ~covered)[0]
+    keep[unc] = prob.segments_free_batch(A[unc], B[unc], ends_only=True)
     return {k: v[keep] for k, v in rows.items()}
 
 
@@ -116,7 +172,9 @@ def build_tables(lz, disks):
         "B": np.concatenate([B, gq]),
         "a": np.concatenate([a, ga]),
     }
-    rows = _prefilter(prob, rows, rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"]))
+    reachable = rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"])
+    rows = {k: v[reachable] for k, v in rows.items()}
+    rows = _near_test(prob, rows, Cd)
     # per table: its bitangents, then its goal tangents (stable)
     order = np.argsort(rows["a"], kind="stable")
     rows = {k: v[order] for k, v in rows.items()}
@@ -136,7 +194,7 @@ def build_tables(lz, disks):
             setattr(t, name, rows[name][s0:s1])
         n = s1 - s0
         t.h = h[s0:s1]
-        t.status = np.full(n, -1, dtype=np.int8)
+        t.status = rows["status"][s0:s1]
         t.best = np.full(n, math.inf)
         if pos[k]:
             t.left, t.right, t.beg, t.end = left[s0:s1], right[s0:s1], beg[k], end[k]
