@@ -217,7 +217,11 @@ def solve_lazy(scenario, prob, S, G, max_angle_step) -> OracleResult:
     lz = _Lazy(prob, S, G)
     best, parent = lz.search()
     n_nodes = len(best)
-    n_edges = sum(1 for v in lz.seg_free.values() if v)
+    # free segments: tested in the search, or proved free when their table was built
+    free = {s for s, v in lz.seg_free.items() if v}
+    for t in lz.tables.values():
+        free.update(t.seg[t.status == 1].tolist())
+    n_edges = len(free)
     if parent is None:
         return OracleResult("unreachable", "the goal is not reachable from the start: the grown obstacles "
                             "and the bounds separate them", n_nodes=n_nodes, n_edges=n_edges)

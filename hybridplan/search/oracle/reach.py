@@ -153,6 +153,17 @@ def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
     tb, dx, D, slack, rr = tb[ok], dx[ok], D[ok], slack[ok], rr[ok]
     rad = radii[tb]
     phi = np.arctan2(dx[:, 1], dx[:, 0])
+    if open_ is not None:
+        # first a cheap screen: the circle's whole cone (both sides, a bin wider either way)
+        # meets an open bin of either side
+        any_open = open_.any(axis=2)
+        cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64), np.cumsum(np.tile(any_open, (1, 3)), axis=1)],
+                             axis=1)
+        w = np.arcsin(np.minimum(1.0, (rad + rr) / D))
+        lo_b = np.clip(np.floor((phi - w) / dpsi).astype(np.int64) - 2 + BINS, 0, 3 * BINS)
+        hi_b = np.clip(np.floor((phi + w) / dpsi).astype(np.int64) + 3 + BINS, 0, 3 * BINS)
+        keep = cum[tb, hi_b] - cum[tb, lo_b] > 0
+        tb, dx, D, slack, rr, rad, phi = tb[keep], dx[keep], D[keep], slack[keep], rr[keep], rad[keep], phi[keep]
     parts = []
     for side, sgn in ((0, 1.0), (1, -1.0)):
         lo = (rad - rr) / D if sgn > 0 else -(rad + rr) / D
@@ -255,7 +266,13 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
         dx = prob.C[disks][None] - centers[ab][:, None, :]  # (tables, disks, 2)
         d = np.hypot(dx[..., 0], dx[..., 1])
         Rs = radii[ab][:, None] + prob.R[disks][None]
-        ai, ji = np.nonzero(d > Rs * (1 + 1e-9) + m)  # the others overlap (or touch): kept
+        # a table with no open bin reaches no disk beyond its largest finite reach (module docstring)
+        fin = np.isfinite(T[ab])
+        tf = np.where(fin, T[ab], 0.0).max(axis=(1, 2))
+        rho = np.where(fin.all(axis=(1, 2)), np.sqrt(radii[ab] ** 2 + tf * tf) + float(prob.R.max()) + 2 * m, np.inf)
+        beyond = d > rho[:, None]
+        keep[ab] = ~beyond
+        ai, ji = np.nonzero((d > Rs * (1 + 1e-9) + m) & ~beyond)  # the others overlap (or touch): kept
         df, Rf = d[ai, ji], Rs[ai, ji]
         phi = np.arctan2(dx[ai, ji, 1], dx[ai, ji, 0])
         al = np.arcsin(np.minimum(1.0, Rf / df)) + 1e-9
