@@ -4,13 +4,14 @@ Scaling worlds: :func:`hybridplan.datasets.builtin.random_scenario` (100 x 100, 
 and goal 5 % inside opposite corners) for each size and seed; from about 3000 circles these worlds are
 walled off (the answer is ``unreachable``, which the lazy search must prove by exhausting the start's
 component). Families (``--families``): :func:`hybridplan.datasets.family_scenario` for each seed, e.g.
-``dense-1000``, ``maze``, ``rect-passages``, ``nonconvex``. Each world is solved once to warm up and
+``dense-1000``, ``maze``, ``rect-passages``, ``nonconvex``. Built-in worlds (``--builtins``):
+:func:`hybridplan.load_builtin` by name, e.g. ``seed-env1`` (one world each, the seeds ignored). Each world is solved once to warm up and
 then timed ``--repeats`` times with ``time.perf_counter``; prints a Markdown table of the median, min and
 max wall time with the graph size, the status and the path length, and per size or family the median
 of the per-world medians.
 
 Run as ``python benchmarks/bench_oracle.py [--repeats N] [--sizes 100 300 ...] [--seeds 0 1 2 3 4]
-[--families dense-1000 maze ...] [--methods lazy full] [--baseline DIR]``. The machine may be shared:
+[--families dense-1000 maze ...] [--builtins seed-env1 ...] [--methods lazy full] [--baseline DIR]``. The machine may be shared:
 compare medians, and repeat. ``--baseline DIR`` compares with another checkout's oracle (e.g. ``git
 archive main hybridplan/search/oracle | tar -x -C DIR``): its package ``DIR/hybridplan/search/oracle``
 is loaded in the same process, beside this one, and the two are timed alternately on every world
@@ -30,6 +31,7 @@ import time
 # this checkout's package, not an installed one (a script's own folder, not the current one, is on the path)
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+from hybridplan import load_builtin  # noqa: E402
 from hybridplan.datasets import family_scenario  # noqa: E402
 from hybridplan.datasets.builtin import random_scenario  # noqa: E402
 from hybridplan.search.oracle import shortest_path  # noqa: E402
@@ -67,6 +69,7 @@ def main(argv=None) -> None:
     ap.add_argument("--sizes", type=int, nargs="*", default=[100, 300, 1000, 3000, 10000])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--families", nargs="*", default=["dense-1000", "maze", "rect-passages", "nonconvex"])
+    ap.add_argument("--builtins", nargs="*", default=[], help="built-in worlds by name (e.g. seed-env1)")
     ap.add_argument("--methods", nargs="+", default=["lazy"], choices=["lazy", "full"])
     ap.add_argument("--baseline", default=None, help="checkout whose oracle is timed alternately with this one")
     args = ap.parse_args(argv)
@@ -79,11 +82,12 @@ def main(argv=None) -> None:
     print("|---|---:|---|---:|---:|---:|---:|---:|---|---:|" + ("---:|---|---:|---:|" if args.baseline else ""))
     groups = [(f"random-{n}", n, lambda n, s: random_scenario(n, seed=s)) for n in args.sizes]
     groups += [(f, 1000 if f == "dense-1000" else 0, lambda f, s: family_scenario(f, s)) for f in args.families]
+    groups += [(b, -1, lambda b, s: load_builtin(b)) for b in args.builtins]
     summary = []
     for label, key, make in groups:
         for method in args.methods:
             medians, base_medians = [], []
-            for seed in args.seeds:
+            for seed in (args.seeds if key >= 0 else args.seeds[:1]):
                 sc = make(key if label.startswith("random-") else label, seed)
                 n = len(sc.world.obstacles)
                 reps = max(1, min(args.repeats, 2) if (n >= 1000 and method == "full") else args.repeats)

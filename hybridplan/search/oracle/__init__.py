@@ -38,17 +38,21 @@ to the goal) first expands a node on that disk, and collision-tests them in orde
 a batch at a time, so only the disks and segments near the optimal path are ever looked at (see
 :mod:`.lazy`). A disk's table holds only the segments that are not provably blocked by a nearby
 circle: per direction bin and side, the *reach* of its tangent rays is bounded from its nearest
-circles, rows longer than their reach are dropped and far disks outside every open direction cone are
-never enumerated (:mod:`.reach`), so in crowded worlds a table costs about O(k) instead of O(n).
+circles (each circle evaluated only on the bins of the direction interval it can cover), rows
+longer than their reach are dropped and far disks whose direction cone has no bin of reach above
+their distance are never enumerated (:mod:`.reach`), so in crowded worlds a table costs about O(k)
+instead of O(n). The rows whose possible blockers are all among the circles nearest to their disk
+are collision-tested when the table is built (k-d tree); the others are left to the search. Tables
+are built several at a time, for the disks the search is about to expand (:mod:`.tables`).
 A disk's blocked arcs (O(k) for k overlapping neighbours) are built only when a query first
-touches the disk (:mod:`.arcs`), so the preparation is a bucket grid and the lazy search pays only
-for the disks near its expanded nodes; the full graph builds them all. Nodes dominated along a free
-arc by an expanded node of the same disk are not expanded. See ``benchmarks/bench_oracle.py`` for
-times.
+touches the disk (:mod:`.blocked_arcs`), so the preparation is a bucket grid and the lazy search
+pays only for the disks near its expanded nodes; the full graph builds them all. Nodes dominated
+along a free arc by an expanded node of the same disk are not expanded. See
+``benchmarks/bench_oracle.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
-:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.arcs` (blocked arcs, built
-lazily), :mod:`.reach` (reach bounds),
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.blocked_arcs` (blocked
+arcs, built lazily), :mod:`.reach` (reach bounds), :mod:`.tables` (the lazy search's disk tables),
 :mod:`.full`, :mod:`.lazy`.
 
 Numerical tolerance

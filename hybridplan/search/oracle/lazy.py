@@ -7,9 +7,10 @@ tests, same arithmetic), but only the part A* needs:
   goal. Arcs and lines are merged into one kind of edge: from a node on disk ``i`` along a free arc of
   ``i`` (either way round; the free arcs are the complement of the disk's blocked runs) to the start
   of another tangent segment of ``i``, then along that segment to its other end;
-* the first time a node of disk ``i`` is expanded, the disk's *table* is built: every candidate
-  tangent segment with an end on ``i`` (bitangents to every other usable disk, the goal's tangents),
-  with both tangent points free -- cheap vectorised arithmetic, no collision test yet;
+* the first time a node of disk ``i`` is expanded, the disk's *table* is built (:mod:`.tables`,
+  together with those of the disks about to be expanded): every candidate tangent segment with an
+  end on ``i`` (bitangents to the other disks, the goal's tangents) with both tangent points free
+  and not provably blocked; the short ones are collision-tested right away, the rest lazily;
 * expanding a node sorts its table by ``f = g + arc + segment + |end - goal|`` and tests segments for
   collisions only in that order, a batch at a time (*partial expansion*): the node goes back on the
   heap keyed by the ``f`` of its first untested candidate. Segments are tested once (results are

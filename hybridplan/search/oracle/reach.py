@@ -18,10 +18,16 @@ then blocked, and dropping it changes nothing in the graph. Bins where no nearby
 ray have an infinite reach; on a positive-radius disk, a bin whose tangent points all lie on a
 blocked arc has reach 0 (its rows are dropped by the end-point test anyway).
 
+The tables are computed for several disks at once (:func:`reach_tables`), each circle only on the
+bins of the one interval of directions it can cover (:func:`_cover_bins`): the 24 nearest circles
+first, then, for the tables with a bin left open, the next nearest ones (96, then 384), screened to
+those whose direction cone meets an open bin.
+
 Far disks need not be looked at: a segment from disk ``i`` to disk ``j`` (``d = |C_j - C_i| > R_i +
-R_j``) points within ``asin((R_i + R_j) / d)`` of ``C_j - C_i`` and is at most ``sqrt(R_i^2 + L^2) +
-R_j`` from ``C_i`` at its far end, so :func:`candidate_disks` keeps only the disks within the
-largest finite reach, plus those whose direction cone meets a bin of infinite reach.
+R_j``) points within ``asin((R_i + R_j) / d)`` of ``C_j - C_i`` and is at least ``sqrt(d^2 - (R_i +
+R_j)^2)`` long, so :func:`candidate_disks` keeps only the disks whose direction cone holds a bin of
+reach above that length (and, for a table with no open bin, only those within its largest finite
+reach: the far end of a segment of length ``L`` is at most ``sqrt(R_i^2 + L^2) + R_j`` from ``C_i``).
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from .geometry import _KEY, _TWO_PI
 
 #: number of direction bins of a reach table
 BINS = 256
-#: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
+#: number of nearest circles tried as blockers, round by round (a wider round while a bin stays open)
 NEAR = (24, 96, 384)
 #: a table with more open bins than this after a round is not bounded by the next round
 OPEN_MAX = BINS
