@@ -824,15 +824,18 @@ def test_lazy_equals_full_with_narrow_reach_rounds(seed, monkeypatch):
     _same_answer(mixed_world(seed))
 
 
+@pytest.mark.parametrize("complete", [False, True])
 @pytest.mark.parametrize("k", range(4))
-def test_near_test_of_table_rows_is_exact(k, monkeypatch):
-    """Rows proved free at table build (their blockers all among the nearest circles) are free by
-    brute force over every circle, and the rows it drops as blocked are blocked. With polygons
-    (world 3) no row is proved free there: the polygons are left to the search's test."""
+def test_near_test_of_table_rows_is_exact(k, complete, monkeypatch):
+    """Rows proved free at table build (their blockers all among the nearest circles, or all rows
+    with ``COMPLETE``) are free by brute force over every circle, and the rows dropped as blocked
+    are blocked. With polygons (world 3) no row is proved free there: the polygons are left to the
+    search's test."""
     from hybridplan.search.oracle import lazy, problem, reach, tables
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
     monkeypatch.setattr(tables, "NEAR_TEST", 12)  # small: both covered and uncovered rows
+    monkeypatch.setattr(tables, "COMPLETE", complete)
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
     rng = np.random.default_rng(k)
@@ -861,5 +864,8 @@ def test_near_test_of_table_rows_is_exact(k, monkeypatch):
     rows, dropped = seen["rows"], seen["dropped"]
     assert np.all(_brute_blocked(prob, rows["A"][dropped], rows["B"][dropped]))
     status = np.concatenate([lz.tables[int(d)].status for d in disks])
-    assert dropped.any() and np.any(status < 0)
-    assert n_free == 0 if prob.polys else n_free > 0
+    assert dropped.any()
+    if prob.polys:
+        assert n_free == 0
+    else:
+        assert n_free > 0 and (np.all(status == 1) if complete else np.any(status < 0))

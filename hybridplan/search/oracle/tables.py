@@ -21,6 +21,8 @@ _GOAL = -2
 _START = -1
 #: circles looked up around each disk for the exact test of its short rows (:func:`_near_test`)
 NEAR_TEST = 96
+#: without polygons, also test the other rows at build (every row of a table is then free)
+COMPLETE = True
 #: the per-row arrays of a table
 _ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own")
 
@@ -95,13 +97,18 @@ def _near_test(prob, rows, Cd):
     qy = wy - t * sr[:, 3]
     blocked = np.zeros(n, dtype=bool)
     blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
-    if not prob.polys:
-        status[covered] = 1  # the blocked ones are dropped below
-    rows["status"] = status
-    # the rows not covered: screened near their ends
     keep = ~blocked
     unc = np.nonzero(keep & ~covered)[0]
-    keep[unc] = prob.segments_free_batch(A[unc], B[unc], ends_only=True)
+    if prob.polys or not COMPLETE:
+        # the rows not covered: screened near their ends, tested by the search if it needs them
+        keep[unc] = prob.segments_free_batch(A[unc], B[unc], ends_only=True)
+    else:
+        # ... or tested now, in one batch (cheaper than one test per expansion)
+        keep[unc] = prob.segments_free_batch(A[unc], B[unc])
+        status[:] = 1  # the blocked ones are dropped below
+    if not prob.polys:
+        status[covered] = 1
+    rows["status"] = status
     return {k: v[keep] for k, v in rows.items()}
 
 
