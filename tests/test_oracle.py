@@ -844,8 +844,8 @@ def test_near_test_of_table_rows_is_exact(k, complete, monkeypatch):
     seen = {}
     real = tables._near_test
 
-    def spy(prob_, rows, Cd):
-        out = real(prob_, rows, Cd)
+    def spy(prob_, rows, *args):
+        out = real(prob_, rows, *args)
         kept = set(out["seg"].tolist())
         seen["dropped"] = np.array([s not in kept for s in rows["seg"].tolist()])
         seen["rows"] = rows

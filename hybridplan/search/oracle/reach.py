@@ -81,13 +81,14 @@ def reach_table(prob, center, radius, disk=-1):
                         np.array([int(disk)]))[0]
 
 
-def reach_tables(prob, centers, radii, disks):
+def reach_tables(prob, centers, radii, disks, nearest=None):
     """:func:`reach_table` of several disks at once: array ``(len(disks), BINS, 2)``.
 
     ``centers`` ``(n, 2)``, ``radii`` ``(n,)`` and ``disks`` ``(n,)`` (index, or -1 for a point that
     is no disk). Every table is bounded by its :data:`NEAR` ``[0]`` nearest circles; the tables left
     with a few open bins are then bounded by the next nearest ones as well (on every bin: a bound
-    from any subset of blockers is valid, and the minimum of valid bounds is one).
+    from any subset of blockers is valid, and the minimum of valid bounds is one). ``nearest``: the
+    indices ``(n, k)`` of the ``k`` circles nearest to each centre, nearest first, if known.
     """
     nd = len(disks)
     T = np.full((nd, BINS, 2), np.inf)
@@ -102,7 +103,10 @@ def reach_tables(prob, centers, radii, disks):
     k_done = 0
     for k_near in NEAR:
         k = min(k_near, prob.ncirc)
-        _, idx = circ.query(centers[sel], k=k)
+        if nearest is not None and k <= nearest.shape[1]:
+            idx = nearest[sel, :k]
+        else:
+            _, idx = circ.query(centers[sel], k=k)
         # a wider round adds only the circles beyond the previous round's
         idx = np.asarray(idx).reshape(len(sel), -1)[:, k_done:]
         _cover_bins(prob, Tf, centers, radii, disks, np.repeat(sel, idx.shape[1]), idx.reshape(-1), m,

@@ -53,7 +53,7 @@ def _prefilter(prob, rows, reachable):
     return {k: v[keep] for k, v in rows.items()}
 
 
-def _near_test(prob, rows, Cd):
+def _near_test(prob, rows, Cd, near):
     """Collision-test the rows (dict of arrays) whose possible blockers are all among the
     :data:`NEAR_TEST` circles nearest to their table's disk, and drop the blocked ones.
 
@@ -62,7 +62,8 @@ def _near_test(prob, rows, Cd):
     nearest circles are that close, they include every such circle. Each row is tested against
     those, with the arithmetic of :meth:`.problem._Problem.segments_free_batch` (which tests a
     superset of the same blockers): the same answer. The other rows are screened near their ends
-    (:func:`_prefilter`) and left to the search's lazy test. Adds ``status``: 1 for the rows proved
+    (:func:`_prefilter`) and left to the search's lazy test (or, without polygons and with
+    :data:`COMPLETE`, tested now). ``near``: ``(dist, idx)`` of those circles, nearest first. Adds ``status``: 1 for the rows proved
     free (with no polygon to test), -1 for the rows still to be tested.
     """
     n = len(rows["a"])
@@ -70,10 +71,8 @@ def _near_test(prob, rows, Cd):
     if prob.ncirc == 0 or n == 0:
         rows["status"] = status
         return _prefilter(prob, rows, np.ones(n, dtype=bool))
-    circ, _ = _trees(prob)
-    K = min(NEAR_TEST, prob.ncirc)
-    dist, idx = circ.query(Cd, k=K)
-    dist, idx = np.asarray(dist).reshape(len(Cd), K), np.asarray(idx).reshape(len(Cd), K)
+    dist, idx = near  # the circles nearest to each table's disk, nearest first
+    K = dist.shape[1]
     a, A, B = rows["a"], rows["A"], rows["B"]
     ctr = Cd[a]
     rho = np.maximum(np.hypot(A[:, 0] - ctr[:, 0], A[:, 1] - ctr[:, 1]),
@@ -131,7 +130,11 @@ def build_tables(lz, disks):
     pos = ~prob.is_point[disks]
     prob.ensure_arcs(disks[pos])
     # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
-    T = reach_tables(prob, Cd, Rd, disks)
+    near = None
+    if prob.ncirc:
+        dist, idx = _trees(prob)[0].query(Cd, k=min(NEAR_TEST, prob.ncirc))
+        near = (np.asarray(dist).reshape(nd, -1), np.asarray(idx).reshape(nd, -1))
+    T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1])
     a, J = candidate_pairs(prob, T, Cd, Rd, disks)
     own = disks[a]
     lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
@@ -181,7 +184,7 @@ def build_tables(lz, disks):
     }
     reachable = rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"])
     rows = {k: v[reachable] for k, v in rows.items()}
-    rows = _near_test(prob, rows, Cd)
+    rows = _near_test(prob, rows, Cd, near)
     # per table: its bitangents, then its goal tangents (stable)
     order = np.argsort(rows["a"], kind="stable")
     rows = {k: v[order] for k, v in rows.items()}
