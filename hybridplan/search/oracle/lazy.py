@@ -37,7 +37,7 @@ from operator import itemgetter
 
 from .geometry import _TWO_PI
 from .result import OracleResult, finish
-from .tables import _GOAL, _START, _bitangents_of, build_tables, start_table  # noqa: F401
+from .tables import _GOAL, _START, _bitangents_of, build_tables, reach_active, start_table  # noqa: F401
 
 #: smallest number of candidate segments collision-tested per expansion step (vectorisation)
 _MIN_BATCH = 32
@@ -83,7 +83,8 @@ class _Lazy:
         fmin = self.fmin
         fmin.pop(disk, None)
         batch = [disk]
-        if TABLE_BATCH > 1 and fmin:
+        # (worlds too sparse for reach bounds have large tables, few of which the search needs)
+        if TABLE_BATCH > 1 and fmin and reach_active(self.prob):
             lim = f + TABLE_SLACK
             batch += [d for d, fd in heapq.nsmallest(TABLE_BATCH - 1, fmin.items(), key=itemgetter(1)) if fd <= lim]
             for d in batch:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit
+from . import reach
 from .reach import _trees, candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
 
 _GOAL = -2
@@ -23,6 +24,14 @@ _START = -1
 NEAR_TEST = 96
 #: without polygons, also test the other rows at build (every row of a table is then free)
 COMPLETE = True
+#: the near test (and ``COMPLETE``) only in worlds with reach bounds: the tables of sparser ones
+#: have many rows, few of which the search needs
+NEAR_ONLY_WITH_REACH = True
+
+
+def reach_active(prob):
+    """Whether the tables of ``prob`` are pruned by reach bounds (enough disks, some circles)."""
+    return prob.m >= reach.MIN_DISKS and prob.ncirc > 0
 #: the per-row arrays of a table
 _ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own")
 
@@ -68,7 +77,7 @@ def _near_test(prob, rows, Cd, near):
     """
     n = len(rows["a"])
     status = np.full(n, -1, dtype=np.int8)
-    if prob.ncirc == 0 or n == 0:
+    if prob.ncirc == 0 or n == 0 or (NEAR_ONLY_WITH_REACH and not reach_active(prob)):
         rows["status"] = status
         return _prefilter(prob, rows, np.ones(n, dtype=bool))
     dist, idx = near  # the circles nearest to each table's disk, nearest first
@@ -98,7 +107,7 @@ def _near_test(prob, rows, Cd, near):
     blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
     keep = ~blocked
     unc = np.nonzero(keep & ~covered)[0]
-    if prob.polys or not COMPLETE:
+    if prob.polys or not COMPLETE or not reach_active(prob):
         # the rows not covered: screened near their ends, tested by the search if it needs them
         keep[unc] = prob.segments_free_batch(A[unc], B[unc], ends_only=True)
     else:
@@ -131,7 +140,7 @@ def build_tables(lz, disks):
     prob.ensure_arcs(disks[pos])
     # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
     near = None
-    if prob.ncirc:
+    if prob.ncirc and (reach_active(prob) or not NEAR_ONLY_WITH_REACH):
         dist, idx = _trees(prob)[0].query(Cd, k=min(NEAR_TEST, prob.ncirc))
         near = (np.asarray(dist).reshape(nd, -1), np.asarray(idx).reshape(nd, -1))
     T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1])
