@@ -59,7 +59,7 @@ def _prefilter(prob, rows, reachable):
     keep = reachable
     ii = np.nonzero(keep)[0]
     keep[ii] = prob.segments_free_batch(rows["A"][ii], rows["B"][ii], ends_only=True)
-    return {k: v[keep] for k, v in rows.items()}
+    return rows if keep.all() else {k: v[keep] for k, v in rows.items()}
 
 
 def _near_test(prob, rows, Cd, near):
@@ -143,8 +143,12 @@ def build_tables(lz, disks):
     if prob.ncirc and (reach_active(prob) or not NEAR_ONLY_WITH_REACH):
         dist, idx = _trees(prob)[0].query(Cd, k=min(NEAR_TEST, prob.ncirc))
         near = (np.asarray(dist).reshape(nd, -1), np.asarray(idx).reshape(nd, -1))
-    T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1])
-    a, J = candidate_pairs(prob, T, Cd, Rd, disks)
+    active = reach_active(prob)
+    if active:
+        T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1])
+        a, J = candidate_pairs(prob, T, Cd, Rd, disks)
+    else:  # no bounds: every other disk
+        a, J = np.nonzero(disks[:, None] != np.arange(m)[None])
     own = disks[a]
     lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
     own = disks[a]
@@ -155,9 +159,10 @@ def build_tables(lz, disks):
     # row filters, cheapest first: this disk's end free, the segment within its reach, then the
     # far end free (which builds the far disks' blocked runs: only those of reachable rows)
     ok = prob.ends_valid(own, th_i)
-    ao, oo = a[ok], other[ok]
-    ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
-                               C[oo] + R[oo][:, None] * _unit(th_o[ok]))
+    if active:
+        ao, oo = a[ok], other[ok]
+        ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
+                                   C[oo] + R[oo][:, None] * _unit(th_o[ok]))
     ok[ok] = prob.ends_valid(other[ok], th_o[ok])
     lo, hi, typ, i_lo, other, th_i, th_o, a, own = (
         lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok], own[ok])
@@ -191,12 +196,15 @@ def build_tables(lz, disks):
         "B": np.concatenate([B, gq]),
         "a": np.concatenate([a, ga]),
     }
-    reachable = rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"])
-    rows = {k: v[reachable] for k, v in rows.items()}
+    if active:
+        reachable = rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"])
+        if not reachable.all():
+            rows = {k: v[reachable] for k, v in rows.items()}
     rows = _near_test(prob, rows, Cd, near)
     # per table: its bitangents, then its goal tangents (stable)
-    order = np.argsort(rows["a"], kind="stable")
-    rows = {k: v[order] for k, v in rows.items()}
+    if nd > 1:
+        order = np.argsort(rows["a"], kind="stable")
+        rows = {k: v[order] for k, v in rows.items()}
     cut = np.searchsorted(rows["a"], np.arange(nd + 1))
     base = prob.arcs.slot[disks] * _KEY
     keys = base[rows["a"]] + rows["theta"]
