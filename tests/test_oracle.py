@@ -828,14 +828,14 @@ def test_lazy_equals_full_with_narrow_reach_rounds(seed, monkeypatch):
 @pytest.mark.parametrize("k", range(4))
 def test_near_test_of_table_rows_is_exact(k, complete, monkeypatch):
     """Rows proved free at table build (their blockers all among the nearest circles, or all rows
-    with ``COMPLETE``) are free by brute force over every circle, and the rows dropped as blocked
+    with ``COMPLETE`` = 1) are free by brute force over every circle, and the rows dropped as blocked
     are blocked. With polygons (world 3) no row is proved free there: the polygons are left to the
     search's test."""
     from hybridplan.search.oracle import lazy, problem, reach, tables
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
     monkeypatch.setattr(tables, "NEAR_TEST", 12)  # small: both covered and uncovered rows
-    monkeypatch.setattr(tables, "COMPLETE", complete)
+    monkeypatch.setattr(tables, "COMPLETE", 1.0 if complete else -1.0)
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
     rng = np.random.default_rng(k)

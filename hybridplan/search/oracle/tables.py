@@ -22,8 +22,9 @@ _GOAL = -2
 _START = -1
 #: circles looked up around each disk for the exact test of its short rows (:func:`_near_test`)
 NEAR_TEST = 96
-#: without polygons, also test the other rows at build (every row of a table is then free)
-COMPLETE = True
+#: without polygons, also test the other rows at build (every row of a table is then free) when
+#: they are at most this share of the rows (in sparser worlds the search needs few of them)
+COMPLETE = 1.0
 #: the near test (and ``COMPLETE``) only in worlds with reach bounds: the tables of sparser ones
 #: have many rows, few of which the search needs
 NEAR_ONLY_WITH_REACH = True
@@ -71,9 +72,10 @@ def _near_test(prob, rows, Cd, near):
     nearest circles are that close, they include every such circle. Each row is tested against
     those, with the arithmetic of :meth:`.problem._Problem.segments_free_batch` (which tests a
     superset of the same blockers): the same answer. The other rows are screened near their ends
-    (:func:`_prefilter`) and left to the search's lazy test (or, without polygons and with
-    :data:`COMPLETE`, tested now). ``near``: ``(dist, idx)`` of those circles, nearest first. Adds ``status``: 1 for the rows proved
-    free (with no polygon to test), -1 for the rows still to be tested.
+    (:func:`_prefilter`) and left to the search's lazy test (or, without polygons and when they
+    are few, see :data:`COMPLETE`, tested now). ``near``: ``(dist, idx)`` of those circles,
+    nearest first. Adds ``status``: 1 for the rows proved free (with no polygon to test), -1 for
+    the rows still to be tested.
     """
     n = len(rows["a"])
     status = np.full(n, -1, dtype=np.int8)
@@ -106,14 +108,20 @@ def _near_test(prob, rows, Cd, near):
     blocked = np.zeros(n, dtype=bool)
     blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
     keep = ~blocked
-    unc = np.nonzero(keep & ~covered)[0]
-    if prob.polys or not COMPLETE or not reach_active(prob):
-        # the rows not covered: screened near their ends, tested by the search if it needs them
-        keep[unc] = prob.segments_free_batch(A[unc], B[unc], ends_only=True)
-    else:
-        # ... or tested now, in one batch (cheaper than one test per expansion)
-        keep[unc] = prob.segments_free_batch(A[unc], B[unc])
-        status[:] = 1  # the blocked ones are dropped below
+    unc = keep & ~covered
+    # the rows not covered, of the tables where they are few (no polygons): tested now, in one batch
+    # (cheaper than one test per expansion); the others are screened near their ends and tested by
+    # the search if it needs them. Decided per table: a table does not depend on its batch.
+    nt = len(Cd)
+    now = np.zeros(n, dtype=bool)
+    if not prob.polys and reach_active(prob):
+        few = np.bincount(a[unc], minlength=nt) <= COMPLETE * np.bincount(a, minlength=nt)
+        now = unc & few[a]
+    later = np.nonzero(unc & ~now)[0]
+    keep[later] = prob.segments_free_batch(A[later], B[later], ends_only=True)
+    now = np.nonzero(now)[0]
+    keep[now] = prob.segments_free_batch(A[now], B[now])
+    status[now] = 1  # the blocked ones are dropped below
     if not prob.polys:
         status[covered] = 1
     rows["status"] = status
