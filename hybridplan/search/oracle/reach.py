@@ -18,10 +18,16 @@ then blocked, and dropping it changes nothing in the graph. Bins where no nearby
 ray have an infinite reach; on a positive-radius disk, a bin whose tangent points all lie on a
 blocked arc has reach 0 (its rows are dropped by the end-point test anyway).
 
+The tables are computed for several disks at once (:func:`reach_tables`), each circle only on the
+bins of the one interval of directions it can cover (:func:`_cover_bins`): the 24 nearest circles
+first, then, for the tables with a bin left open, the next nearest ones (96, then 384), screened to
+those whose direction cone meets an open bin.
+
 Far disks need not be looked at: a segment from disk ``i`` to disk ``j`` (``d = |C_j - C_i| > R_i +
-R_j``) points within ``asin((R_i + R_j) / d)`` of ``C_j - C_i`` and is at most ``sqrt(R_i^2 + L^2) +
-R_j`` from ``C_i`` at its far end, so :func:`candidate_disks` keeps only the disks within the
-largest finite reach, plus those whose direction cone meets a bin of infinite reach.
+R_j``) points within ``asin((R_i + R_j) / d)`` of ``C_j - C_i`` and is at least ``sqrt(d^2 - (R_i +
+R_j)^2)`` long, so :func:`candidate_disks` keeps only the disks whose direction cone holds a bin of
+reach above that length (and, for a table with no open bin, only those within its largest finite
+reach: the far end of a segment of length ``L`` is at most ``sqrt(R_i^2 + L^2) + R_j`` from ``C_i``).
 """
 
 from __future__ import annotations
@@ -31,12 +37,14 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .geometry import _TWO_PI
+from .geometry import _KEY, _TWO_PI
 
 #: number of direction bins of a reach table
 BINS = 256
-#: number of nearest circles tried as blockers (a second, wider round is tried if a few bins stay open)
-NEAR = (24, 96)
+#: number of nearest circles tried as blockers, round by round (a wider round while a bin stays open)
+NEAR = (24, 96, 384)
+#: a table with more open bins than this after a round is not bounded by the next round
+OPEN_MAX = BINS
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
 MIN_DISKS = 150
 
@@ -67,53 +75,56 @@ def reach_table(prob, center, radius, disk=-1):
     """Reach of the tangent rays of the disk ``(center, radius)``: array ``(BINS, 2)`` (sides +1, -1).
 
     ``disk`` is the disk's index (-1 for the start point); it is never its own blocker, and for a
-    positive-radius disk its blocked arcs give reach 0.
+    positive-radius disk its blocked arcs give reach 0. One table of :func:`reach_tables`.
     """
-    T = np.full((BINS, 2), np.inf)
-    if prob.m < MIN_DISKS or prob.ncirc == 0:
+    return reach_tables(prob, np.asarray(center, dtype=float)[None], np.array([float(radius)]),
+                        np.array([int(disk)]))[0]
+
+
+def reach_tables(prob, centers, radii, disks, nearest=None):
+    """:func:`reach_table` of several disks at once: array ``(len(disks), BINS, 2)``.
+
+    ``centers`` ``(n, 2)``, ``radii`` ``(n,)`` and ``disks`` ``(n,)`` (index, or -1 for a point that
+    is no disk). Every table is bounded by its :data:`NEAR` ``[0]`` nearest circles; the tables left
+    with a few open bins are then bounded by the next nearest ones as well (on every bin: a bound
+    from any subset of blockers is valid, and the minimum of valid bounds is one). ``nearest``: the
+    indices ``(n, k)`` of the ``k`` circles nearest to each centre, nearest first, if known.
+    """
+    nd = len(disks)
+    T = np.full((nd, BINS, 2), np.inf)
+    if prob.m < MIN_DISKS or prob.ncirc == 0 or nd == 0:
         return T
     circ, _ = _trees(prob)
     m = margin(prob)
     dpsi = _TWO_PI / BINS
-    cs_all, sn_all = _bin_dirs()
-    center = np.asarray(center, dtype=float)
-    cols = np.arange(BINS)
+    cs, sn = _bin_dirs()
+    Tf = T.reshape(-1)
+    sel = np.arange(nd)
     k_done = 0
     for k_near in NEAR:
         k = min(k_near, prob.ncirc)
-        _, idx = circ.query(center, k=k)
-        # a wider round adds only the circles beyond the previous round's, and only on the bins
-        # left open: a bound from any subset of blockers is valid (the finite bins keep theirs)
-        idx = np.atleast_1d(idx)[k_done:]
-        idx = idx[idx != disk]
-        r = prob.R[idx] - prob.eps - m
-        keep = r > 0
-        idx, r = idx[keep], r[keep]
-        if len(idx) == 0:
-            break
-        cs, sn = cs_all[cols], sn_all[cols]
-        dx = prob.C[idx] - center
-        dist = np.hypot(dx[:, 0], dx[:, 1])
-        slack = (0.5 * dpsi) * dist[:, None]
-        tau = dx[:, :1] * cs + dx[:, 1:] * sn  # (K, bins)
-        cr = dx[:, :1] * sn - dx[:, 1:] * cs  # n_+ . dx, with n_+ = u(psi - pi / 2)
-        ahead = tau - slack >= m
-        reach = tau + slack
-        rr = r[:, None] - slack
-        for side, sgn in ((0, 1.0), (1, -1.0)):
-            cover = ahead & (np.abs(sgn * cr - radius) < rr)
-            T[cols, side] = np.minimum(T[cols, side], np.min(np.where(cover, reach, np.inf), axis=0))
+        if nearest is not None and k <= nearest.shape[1]:
+            idx = nearest[sel, :k]
+        else:
+            _, idx = circ.query(centers[sel], k=k)
+        # a wider round adds only the circles beyond the previous round's
+        idx = np.asarray(idx).reshape(len(sel), -1)[:, k_done:]
+        _cover_bins(prob, Tf, centers, radii, disks, np.repeat(sel, idx.shape[1]), idx.reshape(-1), m,
+                    None if k_done == 0 else np.isinf(T))
         k_done = k
-        # wider rounds only pay when a few bins are left open (in open space, more blockers close none)
-        open_ = np.isinf(T).any(axis=1)
-        n_open = int(open_.sum())
-        if n_open == 0 or n_open > BINS // 4 or k >= prob.ncirc:
+        if k >= prob.ncirc:
             break
-        cols = np.nonzero(open_)[0]
-    if disk >= 0 and not prob.is_point[disk]:
-        prob.ensure_arcs([disk])
-        base = prob.arc_base(disk)
-    if disk >= 0 and not prob.is_point[disk] and len(prob.run_start):
+        # wider rounds only pay when not too many bins are left open (in open space, more blockers
+        # close none)
+        n_open = np.isinf(T[sel]).any(axis=2).sum(axis=1)
+        sel = sel[(n_open > 0) & (n_open <= OPEN_MAX)]
+        if not len(sel):
+            break
+    pos = np.nonzero((disks >= 0) & ~prob.is_point[np.maximum(disks, 0)])[0]
+    if len(pos):
+        prob.ensure_arcs(disks[pos])
+    if len(pos) and len(prob.run_start):
+        base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None]
         # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
         # run has no valid row (bins that straddle angle 0 are left alone)
         for side, shift in ((0, -0.5 * math.pi), (1, 0.5 * math.pi)):
@@ -124,13 +135,90 @@ def reach_table(prob, center, radius, disk=-1):
             jj = np.maximum(j, 0)
             # (strictly: a run is open, its end angles are free)
             inside = (j >= 0) & (prob.run_start[jj] < ka - 1e-9) & (prob.run_end[jj] > kb + 1e-9) & (tb <= _TWO_PI)
-            T[inside, side] = 0.0
+            sub = T[pos, :, side]
+            sub[inside] = 0.0
+            T[pos, :, side] = sub
     return T
+
+
+def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
+    """Lower the reaches ``Tf`` (flat ``(tables, BINS, 2)``) by circles ``ci`` of tables ``tb``.
+
+    A circle covers the bins of a side where ``|s cr - R| < r - slack`` and ``tau - slack >= m`` at
+    the bin's centre (module docstring), which lie in one interval of directions: ``sin(psi - phi)``
+    in ``s (R -+ (r - slack)) / D`` with ``cos(psi - phi) > 0``. Only the bins of that interval
+    (widened by a bin either way against rounding) are evaluated, with the conditions themselves,
+    so the reaches are those of a test of every bin. With ``open_`` (``(tables, BINS, 2)``, the
+    open bins) only the intervals that meet an open bin of their side are evaluated (the finite
+    bins then keep the bounds they have: any bound is valid).
+    """
+    dpsi = _TWO_PI / BINS
+    cs, sn = _bin_dirs()
+    r = prob.R[ci] - prob.eps - m
+    dx = prob.C[ci] - centers[tb]
+    D = np.hypot(dx[:, 0], dx[:, 1])
+    slack = (0.5 * dpsi) * D
+    rr = r - slack
+    ok = (ci != disks[tb]) & (r > 0) & (rr > 0) & (D > 0)
+    tb, dx, D, slack, rr = tb[ok], dx[ok], D[ok], slack[ok], rr[ok]
+    rad = radii[tb]
+    phi = np.arctan2(dx[:, 1], dx[:, 0])
+    if open_ is not None:
+        # first a cheap screen: the circle's whole cone (both sides, a bin wider either way)
+        # meets an open bin of either side
+        any_open = open_.any(axis=2)
+        cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64), np.cumsum(np.tile(any_open, (1, 3)), axis=1)],
+                             axis=1)
+        w = np.arcsin(np.minimum(1.0, (rad + rr) / D))
+        lo_b = np.clip(np.floor((phi - w) / dpsi).astype(np.int64) - 2 + BINS, 0, 3 * BINS)
+        hi_b = np.clip(np.floor((phi + w) / dpsi).astype(np.int64) + 3 + BINS, 0, 3 * BINS)
+        keep = cum[tb, hi_b] - cum[tb, lo_b] > 0
+        tb, dx, D, slack, rr, rad, phi = tb[keep], dx[keep], D[keep], slack[keep], rr[keep], rad[keep], phi[keep]
+    parts = []
+    for side, sgn in ((0, 1.0), (1, -1.0)):
+        lo = (rad - rr) / D if sgn > 0 else -(rad + rr) / D
+        hi = (rad + rr) / D if sgn > 0 else -(rad - rr) / D
+        q = np.nonzero((lo < 1.0) & (hi > -1.0))[0]
+        a0 = phi[q] + np.arcsin(np.clip(lo[q], -1.0, 1.0))
+        a1 = phi[q] + np.arcsin(np.clip(hi[q], -1.0, 1.0))
+        b0 = np.floor(a0 / dpsi - 0.5).astype(np.int64) - 1
+        b1 = np.ceil(a1 / dpsi - 0.5).astype(np.int64) + 1
+        cnt = np.minimum(b1 - b0 + 1, BINS)
+        if open_ is not None:
+            # open bins of this side counted over three turns: an interval is one range of them
+            cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64),
+                                  np.cumsum(np.tile(open_[:, :, side], (1, 3)), axis=1)], axis=1)
+            t, lo_b = tb[q], np.clip(b0 + BINS, 0, 2 * BINS)
+            hit = cum[t, lo_b + cnt] - cum[t, lo_b] > 0
+            q, b0, cnt = q[hit], b0[hit], cnt[hit]
+        parts.append((q, b0, cnt, side, sgn))
+    q = np.concatenate([p[0] for p in parts])
+    b0 = np.concatenate([p[1] for p in parts])
+    cnt = np.concatenate([p[2] for p in parts])
+    side = np.concatenate([np.full(len(p[0]), p[3]) for p in parts])
+    sgn = np.concatenate([np.full(len(p[0]), p[4]) for p in parts])
+    # one element per (circle, side, bin) of the intervals
+    e = np.repeat(np.arange(len(q)), cnt)
+    b = (np.repeat(b0, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)) % BINS
+    p = q[e]
+    dxx, dyy, sl = dx[p, 0], dx[p, 1], slack[p]
+    c, s_ = cs[b], sn[b]
+    tau = dxx * c + dyy * s_
+    cr = dxx * s_ - dyy * c  # n_+ . dx, with n_+ = u(psi - pi / 2)
+    cover = (tau - sl >= m) & (np.abs(sgn[e] * cr - rad[p]) < rr[p])
+    flat = (tb[p] * BINS + b) * 2 + side[e]
+    np.minimum.at(Tf, flat[cover], (tau + sl)[cover])
 
 
 def rows_reachable(prob, T, center, dep, arr):
     """Whether each candidate segment ``dep -> arr`` (tangent at ``dep`` to the disk at ``center``)
     is shorter than its bin's reach (rows where this is False are surely blocked)."""
+    return rows_reachable_of(prob, T[None], np.zeros(len(dep), dtype=np.int64), center, dep, arr)
+
+
+def rows_reachable_of(prob, T, a, center, dep, arr):
+    """:func:`rows_reachable` with several tables ``T`` ``(n, BINS, 2)``: row ``r`` is tangent to
+    the disk at ``center[r]`` (or ``center``) and uses table ``a[r]``."""
     if np.isinf(T).all():
         return np.ones(len(dep), dtype=bool)
     D = arr - dep
@@ -141,42 +229,73 @@ def rows_reachable(prob, T, center, dep, arr):
     side = np.where(n[:, 0] * D[:, 1] - n[:, 1] * D[:, 0] >= 0.0, 0, 1)
     # the largest reach of the bin and its two neighbours: a direction computed from rounded points
     # may fall one bin off (only for segments near the margin in length, which are kept anyway)
-    Tw = np.maximum(np.maximum(T, np.roll(T, 1, axis=0)), np.roll(T, -1, axis=0))
-    return L < Tw[b, side] + margin(prob)
+    Tw = np.maximum(np.maximum(T, np.roll(T, 1, axis=1)), np.roll(T, -1, axis=1))
+    return L < Tw[a, b, side] + margin(prob)
 
 
 def candidate_disks(prob, T, center, radius, disks):
     """The disks of ``disks`` that may hold the far end of a segment shorter than its reach."""
     if len(disks) == 0 or np.isinf(T).all():
         return disks
+    _, j = candidate_pairs(prob, T[None], np.asarray(center, dtype=float)[None], np.array([float(radius)]),
+                           np.array([-1]), disks)
+    return disks[j]
+
+
+def candidate_pairs(prob, T, centers, radii, own, disks=None):
+    """:func:`candidate_disks` of several tables at once: the pairs ``(a, j)`` (sorted) such that
+    table ``a`` (centre ``centers[a]``, radius ``radii[a]``, disk ``own[a]`` or -1) may have a row
+    shorter than its reach ending on disk ``disks[j]`` (default: every disk; ``own[a]`` excluded).
+
+    A segment from table ``a``'s disk to disk ``j`` (centre distance ``d``, radii sum ``Rs < d``)
+    points within ``asin(Rs / d)`` of the centres' direction and is at least ``sqrt(d^2 - Rs^2)``
+    long; :func:`rows_reachable` keeps it only if it is shorter than the largest reach of its bin and
+    the two next to it (plus the margin). So disk ``j`` is kept only if some bin of its direction
+    cone, widened by the rounding bin and those neighbours, has a reach above that length (the
+    largest reach over the cone is read from a sparse table of window maxima, over three turns so
+    that a cone through angle 0 is one range).
+    """
+    if disks is None:
+        disks = np.arange(prob.m)
+    nd = len(T)
+    if len(disks) == 0 or nd == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
-    finite = np.isfinite(T)
-    open_bins = (~finite).any(axis=1)
-    Rmax = float(prob.R.max()) if prob.m else 0.0
-    tf = float(T[finite].max()) if finite.any() else 0.0
-    rho = math.sqrt(radius * radius + tf * tf) + Rmax + 2 * m
-    C = prob.C[disks]
-    dx = C - center
-    d = np.hypot(dx[:, 0], dx[:, 1])
-    keep = d <= rho
-    if open_bins.any():
-        Rs = radius + prob.R[disks]
-        far = ~keep
-        if open_bins.all():
-            keep[:] = True
-        elif far.any():
-            df, Rf = d[far], Rs[far]
-            phi = np.arctan2(dx[far, 1], dx[far, 0])
-            wide = df <= Rf * (1 + 1e-9) + m
-            al = np.arcsin(np.minimum(1.0, Rf / np.maximum(df, 1e-300))) + 1e-9
-            dpsi = _TWO_PI / BINS
-            ba = np.floor((phi - al) / dpsi).astype(np.int64) - 1
-            bb = np.floor((phi + al) / dpsi).astype(np.int64) + 1
-            # open bins counted over three turns, so that a cone through angle 0 is one range
-            cum = np.concatenate([[0], np.cumsum(np.tile(open_bins, 3))])
-            span = bb - ba >= BINS
-            ba_c = np.clip(ba + BINS, 0, 3 * BINS)
-            bb_c = np.clip(bb + BINS + 1, 0, 3 * BINS)
-            hit = cum[bb_c] - cum[ba_c] > 0
-            keep[far] = wide | span | hit
-    return disks[keep]
+    keep = np.ones((nd, len(disks)), dtype=bool)
+    bounded = ~np.isinf(T).all(axis=(1, 2))
+    if bounded.any():
+        ab = np.nonzero(bounded)[0]
+        # window maxima of the reach (both sides) over three turns: lv[l][b] = max T[b : b + 2^l]
+        lv = [np.tile(np.maximum(T[ab, :, 0], T[ab, :, 1]), (1, 3))]
+        while (1 << len(lv)) <= BINS:
+            w = 1 << (len(lv) - 1)
+            nxt = lv[-1].copy()
+            np.maximum(nxt[:, :-w], lv[-1][:, w:], out=nxt[:, :-w])
+            lv.append(nxt)
+        lv = np.stack(lv)
+        dx = prob.C[disks][None] - centers[ab][:, None, :]  # (tables, disks, 2)
+        d = np.hypot(dx[..., 0], dx[..., 1])
+        Rs = radii[ab][:, None] + prob.R[disks][None]
+        # a table with no open bin reaches no disk beyond its largest finite reach (module docstring)
+        fin = np.isfinite(T[ab])
+        tf = np.where(fin, T[ab], 0.0).max(axis=(1, 2))
+        rho = np.where(fin.all(axis=(1, 2)), np.sqrt(radii[ab] ** 2 + tf * tf) + float(prob.R.max()) + 2 * m, np.inf)
+        beyond = d > rho[:, None]
+        keep[ab] = ~beyond
+        ai, ji = np.nonzero((d > Rs * (1 + 1e-9) + m) & ~beyond)  # the others overlap (or touch): kept
+        df, Rf = d[ai, ji], Rs[ai, ji]
+        phi = np.arctan2(dx[ai, ji, 1], dx[ai, ji, 0])
+        al = np.arcsin(np.minimum(1.0, Rf / df)) + 1e-9
+        dpsi = _TWO_PI / BINS
+        lo = np.floor((phi - al) / dpsi).astype(np.int64) - 2 + BINS
+        hi = np.floor((phi + al) / dpsi).astype(np.int64) + 2 + BINS
+        ln = hi - lo + 1
+        span = ln >= BINS
+        lo, hi = np.clip(lo, 0, 3 * BINS - 1), np.clip(hi, 0, 3 * BINS - 1)
+        ln = np.maximum(hi - lo + 1, 1)
+        lev = np.frexp(ln)[1] - 1  # floor(log2(ln))
+        top = np.maximum(lv[lev, ai, lo], lv[lev, ai, hi - (1 << lev) + 1])
+        lmin = np.sqrt(np.maximum(df * df - Rf * Rf, 0.0)) * (1 - 1e-9)
+        keep[ab[ai], ji] = span | (lmin < top + 2 * m)
+    keep &= disks[None] != own[:, None]
+    return np.nonzero(keep)
