@@ -51,7 +51,8 @@ along a free arc by an expanded node of the same disk are not expanded. See
 ``benchmarks/bench_oracle.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
-:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.blocked_arcs` (blocked
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.polygon_pass` (the
+segment tests against every grown polygon at once), :mod:`.blocked_arcs` (blocked
 arcs, built lazily), :mod:`.reach` (reach bounds), :mod:`.tables` (the lazy search's disk tables),
 :mod:`.full`, :mod:`.lazy`.
 

@@ -181,12 +181,13 @@ class _Problem:
         two end sub-segments of every segment are tested first and then all the other sub-segments
         of the survivors at once. The disks tested are those of the cells of the same sub-segments, so
         the answer is the same as :meth:`segments_free`'s. ``ends_only``: only the end sub-segments
-        (a quick filter: a segment found blocked is blocked, one found free may not be);
+        (a quick filter: a segment found blocked is blocked, one found free may not be; it never
+        runs the polygon pass, which the full test that follows runs anyway);
         ``ends_done``: they were tested already (by an ``ends_only`` call) and found free.
         """
         n = len(A)
         alive = np.ones(n, dtype=bool)
-        if n == 0:
+        if n == 0 or (ends_only and not self.ncirc):
             return alive
         if self.ncirc:
             g = self.buckets
