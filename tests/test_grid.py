@@ -232,18 +232,25 @@ def test_parse_map_yaml():
 # exact distances
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_signed_distance_matches_brute_force(seed):
+def _grid_and_probes(seed, margin, pad):
+    """A random grid and probe points: uniform within ``margin`` of its extent, and points exactly
+    on cell corners and edges up to ``pad`` cells outside it."""
     rng = np.random.default_rng(seed)
     occ = random_grid(rng)
     res, origin = 0.3, (-1.2, 0.7)
     g = OccupancyGrid(occ, res, origin)
     x0, y0, x1, y1 = g.extent
-    pts = rng.uniform([x0 - 2, y0 - 2], [x1 + 2, y1 + 2], size=(4000, 2))
-    # also points exactly on cell corners and edges
-    cx = x0 + res * rng.integers(0, occ.shape[1] + 1, 300)
-    cy = y0 + res * rng.integers(0, occ.shape[0] + 1, 300)
+    pts = rng.uniform([x0 - margin, y0 - margin], [x1 + margin, y1 + margin], size=(4000, 2))
+    cx = x0 + res * rng.integers(-pad, occ.shape[1] + 1 + pad, 300)
+    cy = y0 + res * rng.integers(-pad, occ.shape[0] + 1 + pad, 300)
     pts = np.concatenate([pts, np.stack([cx, cy], 1), np.stack([cx, cy + 0.5 * res], 1)])
+    return rng, occ, res, origin, g, pts
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_signed_distance_matches_brute_force(seed):
+    rng, occ, res, origin, g, pts = _grid_and_probes(seed, 2, 0)
+    x0, y0, x1, y1 = g.extent
     got = g.signed_distance(pts)
     want = ref_sd(pts, occ, res, origin)
     np.testing.assert_allclose(got, want, atol=1e-12)
@@ -264,15 +271,8 @@ def test_distance_bounds_bracket_the_exact_distance(seed):
     # the table bounds that let the segment distance skip pieces: proved, and within ~2 cells
     from hybridplan.geometry.distance_field import distance_bounds
 
-    rng = np.random.default_rng(seed)
-    occ = random_grid(rng)
-    res, origin = 0.3, (-1.2, 0.7)
-    g = OccupancyGrid(occ, res, origin)
+    rng, occ, res, origin, g, pts = _grid_and_probes(seed, 3, 2)
     x0, y0, x1, y1 = g.extent
-    pts = rng.uniform([x0 - 3, y0 - 3], [x1 + 3, y1 + 3], size=(4000, 2))
-    cx = x0 + res * rng.integers(-2, occ.shape[1] + 3, 300)
-    cy = y0 + res * rng.integers(-2, occ.shape[0] + 3, 300)
-    pts = np.concatenate([pts, np.stack([cx, cy], 1), np.stack([cx, cy + 0.5 * res], 1)])
     lo, hi = distance_bounds(g, pts)
     want = ref_sd(pts, occ, res, origin)
     assert np.all(lo <= want + 1e-12) and np.all(want <= hi + 1e-12)

@@ -19,11 +19,12 @@ the work.
 from __future__ import annotations
 
 import math
+from itertools import chain
 from typing import Sequence
 
 import numpy as np
 
-from .squares import point_square_distance
+from .squares import point_square_distance, segment_square_distance
 
 # ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
 # imported: that module imports this one)
@@ -382,7 +383,6 @@ def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need) ->
     exact (0 where they meet, so entering the cells fails too). Segments with ``need <= 0`` are
     measured by ``segment_distance``.
     """
-    from .squares import segment_square_distance
 
     a = np.asarray(a, dtype=float).reshape(-1, 2)
     b = np.asarray(b, dtype=float).reshape(-1, 2)
@@ -409,14 +409,22 @@ def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need) ->
         h = 0.5 * grid.resolution
         nd = need[seg_of[open_piece]]
         radius = nd + half[open_piece] + h * _SQRT2 + 1e-9 * grid.resolution
-        lists = grid._occ_tree.query_ball_point(pm[open_piece], radius, return_sorted=False)
-        counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-        if counts.sum():
-            from itertools import chain
-
-            cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
-            owner = np.repeat(open_piece, counts)
-            dist = segment_square_distance(pa[owner], pb[owner], grid._occ_boundary[cells], h)
-            near = dist < need[seg_of[owner]]
-            out[seg_of[owner[near]]] = False
+        owner, dist = near_cell_distances(grid, pa, pb, pm, open_piece, radius)
+        near = dist < need[seg_of[owner]]
+        out[seg_of[owner[near]]] = False
     return out
+
+
+def near_cell_distances(grid, pa: np.ndarray, pb: np.ndarray, pm: np.ndarray, pieces: np.ndarray,
+                        radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact distances from segment pieces ``[pa, pb]`` (midpoints ``pm``) to the grid's boundary
+    cells whose centres lie within ``radius`` of the midpoint, for the pieces ``pieces``: pairs
+    ``(owner, distance)``, ``owner`` the piece of each pair (a KD-tree ball query, then the exact
+    segment-square distance)."""
+    lists = grid._occ_tree.query_ball_point(pm[pieces], radius, return_sorted=False)
+    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+    if not counts.sum():
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
+    owner = np.repeat(pieces, counts)
+    return owner, segment_square_distance(pa[owner], pb[owner], grid._occ_boundary[cells], 0.5 * grid.resolution)

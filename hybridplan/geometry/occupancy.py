@@ -36,7 +36,6 @@ import math
 import struct
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from itertools import chain
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -44,7 +43,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from . import distance_field as _df
-from .squares import grid_line_pieces, point_square_distance, segment_square_distance
+from .squares import grid_line_pieces, point_square_distance
 
 __all__ = ["OccupancyGrid", "rasterize"]
 
@@ -347,13 +346,8 @@ class OccupancyGrid:
         if len(free):
             half = half[free]
             radius = np.minimum(ub[free], su[free]) + half + h * _SQRT2 + 1e-9 * res
-            lists = self._occ_tree.query_ball_point(pm[free], radius, return_sorted=False)
-            counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-            if counts.sum():
-                cells = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
-                owner = np.repeat(free, counts)
-                dist = segment_square_distance(pa[owner], pb[owner], self._occ_boundary[cells], h)
-                np.minimum.at(piece, owner, dist)
+            owner, dist = _df.near_cell_distances(self, pa, pb, pm, free, radius)
+            np.minimum.at(piece, owner, dist)
         seg = np.minimum.reduceat(piece, first)
         bad = np.flatnonzero(seg <= 0.0)
         if len(bad):
