@@ -46,6 +46,7 @@ class _Problem:
             radii.append(np.full(int(convex.sum()), self.cp))
             owner.append(np.full(int(convex.sum()), pi))
         self.poly_pass = PolygonPass(world, self.polys, self.cp, self.eps)
+        self._world_polygons = world.polygon_table
         self.C = np.concatenate(centers).reshape(-1, 2)
         self.R = np.concatenate(radii)
         self.owner = np.concatenate(owner).astype(np.int64)
@@ -77,12 +78,15 @@ class _Problem:
             d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
             hit = d < self.R[disk] - e
             bad[own[hit]] = True
-        for v, box, poly in self.polys:
-            near = ~bad & np.all(pts >= box[:2], axis=1) & np.all(pts <= box[2:], axis=1)
-            if np.any(near):
-                sd = poly.signed_distance(pts[near])
-                idx = np.nonzero(near)[0]
-                bad[idx[sd < self.cp - e]] = True
+        if self.polys and len(pts):
+            # every (point, polygon) pair in a grown box at once; the world's polygon table gives
+            # each pair Polygon.signed_distance's value, bit for bit
+            box = self.poly_pass.box
+            i, k = np.nonzero(~bad[:, None] & (pts[:, :1] >= box[0]) & (pts[:, 1:] >= box[1])
+                              & (pts[:, :1] <= box[2]) & (pts[:, 1:] <= box[3]))
+            if len(i):
+                sd = self._world_polygons.point_signed(pts[i], k)
+                bad[i[sd < self.cp - e]] = True
         return bad
 
     # -- free arcs (see :mod:`.arcs`) --------------------------------------------------------
