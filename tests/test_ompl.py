@@ -33,6 +33,8 @@ from hybridplan.world import Circle, Polygon, World  # noqa: E402
 ALL = sorted(PLANNERS)
 ANYTIME = [p for p in ALL if PLANNERS[p][1]]
 BUDGET = 0.3
+#: budget of the tests that need a path found (not only the limit honoured)
+SOLVE_BUDGET = 1.0
 
 
 # -- scenarios ---------------------------------------------------------------------------------
@@ -164,7 +166,9 @@ def test_prmstar_rejects_max_iterations():
 @pytest.mark.parametrize("method", ALL)
 def test_planner_certified_or_honest(method, scenario_fn):
     scen = scenario_fn()
-    res = plan(scen, method, seed=11, time_limit=BUDGET, optimality_gap=False)
+    # a time-limited planner's first solution depends on the machine: Informed RRT* needs about
+    # 0.22 s on the polygon world on a slow 2-core machine, so the budget leaves room for load
+    res = plan(scen, method, seed=11, time_limit=SOLVE_BUDGET, optimality_gap=False)
     assert_honest(res, scen)
     # these worlds are easy: every planner finds a path in the budget
     assert res.feasible, res.message
