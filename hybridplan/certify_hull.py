@@ -219,14 +219,3 @@ def _tighten(world: World, pieces: np.ndarray, dist: np.ndarray, rounds: int, wi
         dist = np.concatenate([dist[keep], _hull_distances(world, kids)])
         n += len(kids)
     return float(dist.min(initial=np.inf)), n
-    for _ in range(rounds):
-        near = np.argsort(dist, kind="stable")[:width]
-        left, right = _split(pieces[near])
-        kids = np.concatenate([left, right])
-        kd = _hull_distances(world, kids)
-        n += len(kids)
-        keep = np.ones(len(pieces), dtype=bool)
-        keep[near] = False
-        pieces = np.concatenate([pieces[keep], kids])
-        dist = np.concatenate([dist[keep], kd])
-    return float(dist.min(initial=np.inf)), n

@@ -618,7 +618,7 @@ def _reach_worlds():
 
 @pytest.mark.parametrize("k", range(5))
 def test_reach_drops_only_blocked_rows(k, monkeypatch):
-    from hybridplan.search.oracle import lazy, problem, reach
+    from hybridplan.search.oracle import problem, reach, tables
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)  # bounds on small worlds too (polygon vertex disks)
     sc = list(_reach_worlds())[k]
@@ -636,7 +636,7 @@ def test_reach_drops_only_blocked_rows(k, monkeypatch):
             Q, dj, th = _point_tangents(S, prob.C, prob.R, others)
             dep, arr = np.repeat(S[None], len(Q), axis=0), Q
         else:
-            lo, hi, typ, tlo, thi = lazy._bitangents_of(prob.C, prob.R, d, others)
+            lo, hi, typ, tlo, thi = tables._bitangents_of(prob.C, prob.R, d, others)
             i_lo = lo == d
             dj = np.where(i_lo, hi, lo)
             th_i, th_o = np.where(i_lo, tlo, thi), np.where(i_lo, thi, tlo)

@@ -20,11 +20,14 @@ from __future__ import annotations
 
 import math
 from itertools import chain
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .squares import point_square_distance, segment_square_distance
+
+if TYPE_CHECKING:
+    from .occupancy import OccupancyGrid
 
 # ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
 # imported: that module imports this one)

@@ -26,7 +26,7 @@ from ..scenario import Scenario
 from ..search.homotopy import distinct_candidates
 from ..search.refine import RefineOutcome, refine
 
-__all__ = ["run_nlp_hybrid", "global_stage", "global_search"]
+__all__ = ["run_nlp_hybrid", "global_stage"]
 
 
 def global_stage(scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None, callback):
@@ -35,17 +35,11 @@ def global_stage(scenario: Scenario, options: HybridOptions, seed: int, time_lim
     Of a ``time_limit`` the PSO may use :data:`~hybridplan.methods.hybrid_options.PSO_TIME_SHARE`; the
     deadline is a ``time.perf_counter()`` value (``None`` without a limit).
     """
-    deadline, s = global_search(scenario, options, seed, time_limit, callback)
-    return deadline, s, outcome_result(scenario, "pso", options.pso, seed, s)
-
-
-def global_search(scenario: Scenario, options: HybridOptions, seed: int, time_limit: float | None, callback):
-    """:func:`global_stage` without certifying the PSO's curve: ``(deadline, search outcome)``."""
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     s = search(scenario, options.pso, seed=seed,
                time_limit=None if time_limit is None else PSO_TIME_SHARE * time_limit, callback=callback)
-    return deadline, s
+    return deadline, s, outcome_result(scenario, "pso", options.pso, seed, s)
 
 
 def _remaining(deadline: float | None) -> float | None:

@@ -37,7 +37,7 @@ from operator import itemgetter
 
 from .geometry import _TWO_PI
 from .result import OracleResult, finish
-from .tables import _GOAL, _START, _bitangents_of, build_tables, reach_active, start_table  # noqa: F401
+from .tables import _GOAL, _START, build_tables, reach_active, start_table
 
 #: smallest number of candidate segments collision-tested per expansion step (vectorisation)
 _MIN_BATCH = 32
