@@ -160,20 +160,33 @@ def certify_curve(
     max_depth : int
         Bisection depth limit per interval.
     """
-    grid = _initial_grid(curve, n_initial)
-    hull = prove_hull(curve.bezier_points(), world, clearance) if curve.degree >= 1 else None
+    # the Lipschitz proof's grid and first samples, made only when wanted and measured once: the
+    # hull proof tries the samples before splitting a hull (a curve they refute is never proved by
+    # hulls, and the splits cost more), and the Lipschitz proof starts from them
+    lazy: dict = {}
+
+    def samples() -> tuple[np.ndarray, np.ndarray]:
+        if not lazy:
+            grid = _initial_grid(curve, n_initial)
+            pts = curve(grid)
+            lazy.update(grid=grid, first=(pts, world.clearance(pts), world.bounds_margin(pts)))
+        return lazy["first"][1], lazy["first"][2]
+
+    hull = prove_hull(curve.bezier_points(), world, clearance, samples=samples) if curve.degree >= 1 else None
     if hull is not None and hull.proved:
         clear_ok = bounds_ok = True
         min_clear, message, n_intervals, proof = hull.min_clearance, "certified", hull.n_hulls, "convex hull"
     else:
+        samples()
         clear_ok, bounds_ok, min_clear, message, n_intervals = _lipschitz_clearance(
-            curve, world, clearance, grid, max_depth)
+            curve, world, clearance, lazy["grid"], max_depth, first=lazy["first"])
         proof = "lipschitz" if clear_ok and bounds_ok else ""
 
     # -- curvature -----------------------------------------------------------------------------
     curv_ok: bool | None = None
     kappa_bound: float | None = None
     if max_curvature is not None:
+        grid = lazy["grid"] if lazy else _initial_grid(curve, n_initial)
         curv_ok, kappa_bound, n_curv, why = _certify_curvature(curve, max_curvature, grid, max_depth)
         n_intervals += n_curv
         if not curv_ok and message == "certified":
@@ -182,17 +195,23 @@ def certify_curve(
     return Certificate(feasible, clear_ok, bounds_ok, curv_ok, min_clear, kappa_bound, n_intervals, message, proof)
 
 
-def _lipschitz_clearance(curve: BSplineCurve, world: World, clearance: float, grid: np.ndarray, max_depth: int):
-    """The Lipschitz proof: ``(clear_ok, bounds_ok, min_clearance, message, n_intervals)``."""
+def _lipschitz_clearance(curve: BSplineCurve, world: World, clearance: float, grid: np.ndarray, max_depth: int,
+                         first: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None):
+    """The Lipschitz proof: ``(clear_ok, bounds_ok, min_clearance, message, n_intervals)``.
+
+    ``first``, when given, is ``(points, clearance, bounds margin)`` of the curve at ``grid``,
+    measured already."""
     starts1, v1 = _local_bounds(curve, 1)
 
     # -- clearance and bounds ------------------------------------------------------------------
     a, b = grid[:-1], grid[1:]
-    pts = curve(grid)
-    obst_g = world.clearance(pts)
+    if first is None:
+        pts = curve(grid)
+        first = (pts, world.clearance(pts), world.bounds_margin(pts))
+    _, obst_g, margin_g = first
     seen_obst = float(obst_g.min())
-    seen_bounds = float(world.bounds_margin(pts).min())
-    g = np.minimum(obst_g - clearance, world.bounds_margin(pts))
+    seen_bounds = float(margin_g.min())
+    g = np.minimum(obst_g - clearance, margin_g)
     ga, gb, obst_a, obst_b = g[:-1], g[1:], obst_g[:-1], obst_g[1:]
     lower_obst = np.inf
     undecided = False
@@ -342,7 +361,7 @@ def certify_polyline(
     if not np.all(np.isfinite(path)):
         return Certificate(False, False, False, None, -np.inf, None, 0, "the path has non-finite points")
     tol = contact_tolerance(world)
-    min_clear = world.polyline_clearance(path) if world.obstacles else np.inf
+    min_clear = _polyline_clearance(world, path)
     clear_ok = bool(min_clear >= clearance - tol)
     bounds_ok = bool(np.all(world.bounds_margin(path) >= -tol))
     curv_ok = None
@@ -366,6 +385,22 @@ def certify_polyline(
                    f"there is unbounded, so the bound {max_curvature:g} does not hold")
     return Certificate(feasible, clear_ok, bounds_ok, curv_ok, float(min_clear), kappa, len(path) - 1, message,
                        "exact" if clear_ok and bounds_ok else "")
+
+
+def _polyline_clearance(world: World, path: np.ndarray) -> float:
+    """:meth:`World.polyline_clearance` of ``path`` (``inf`` without obstacles), the same number.
+
+    In a world of one occupancy grid only the least segment distance is wanted, so all segments
+    form one group of :meth:`~hybridplan.geometry.occupancy.OccupancyGrid.segment_distance`: the
+    group's least value is exact, and the pieces that cannot reach it are not measured (the dense
+    sample of a certified curve on the example maps: about 10 ms -> 3 ms).
+    """
+    if not world.obstacles:
+        return np.inf
+    if len(world.grids) == 1 == len(world.obstacles):
+        grp = np.zeros(len(path) - 1, dtype=np.int64)
+        return float(world.grids[0].segment_distance(path[:-1], path[1:], groups=grp).min())
+    return world.polyline_clearance(path)
 
 
 def _vertex_turns(path: np.ndarray) -> np.ndarray:

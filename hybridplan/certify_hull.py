@@ -23,12 +23,13 @@ clearance from an obstacle, a path along the bounds) counts as touching, not as 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from itertools import chain, combinations
+from itertools import chain
 
 import numpy as np
 
-from .geometry.separation import points_inside_hulls
+from .geometry.separation import index_pairs, points_inside_hulls
 from .world import World
 
 __all__ = ["HullProof", "prove_hull", "contact_tolerance"]
@@ -116,8 +117,7 @@ def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None)
     """Exact distance from each hull to the nearest obstacle (negative when they overlap, ``-inf``
     when an obstacle point lies inside the hull), ``(S,)``. With ``floor > 0`` a value below it
     is only known to be below it (see :meth:`~hybridplan.world.World.segment_clearance`)."""
-    m = hulls.shape[1]
-    i, j = np.array(list(combinations(range(m), 2))).T
+    i, j = index_pairs(hulls.shape[1])
     if not world.obstacles:
         return np.full(len(hulls), np.inf)
     if len(world.grids) == 1 == len(world.obstacles):
@@ -137,19 +137,25 @@ def _hull_distances(world: World, hulls: np.ndarray, floor: float | None = None)
     return d
 
 
-def _split(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """De Casteljau split of Bezier pieces ``(S, m, 2)`` at their midpoints."""
-    left, right = [b[:, 0]], [b[:, -1]]
+def _split(b: np.ndarray) -> np.ndarray:
+    """De Casteljau split of Bezier pieces ``(S, m, 2)`` at their midpoints: the ``S`` left halves,
+    then the ``S`` right halves, ``(2 S, m, 2)``.
+
+    Written into one array (no stacking or concatenating: the tightening splits small batches
+    several times, where that overhead outweighed the arithmetic), with the same averages.
+    """
+    s, m = b.shape[:2]
+    out = np.empty((2, s, m, 2))
+    out[0, :, 0], out[1, :, m - 1] = b[:, 0], b[:, -1]
     cur = b
-    while cur.shape[1] > 1:
+    for r in range(1, m):
         cur = 0.5 * (cur[:, :-1] + cur[:, 1:])
-        left.append(cur[:, 0])
-        right.append(cur[:, -1])
-    return np.stack(left, axis=1), np.stack(right[::-1], axis=1)
+        out[0, :, r], out[1, :, m - 1 - r] = cur[:, 0], cur[:, -1]
+    return out.reshape(2 * s, m, 2)
 
 
 def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth: int = 6,
-               tighten: int = 5) -> HullProof:
+               tighten: int = 5, samples: Callable[[], tuple[np.ndarray, np.ndarray]] | None = None) -> HullProof:
     """Prove the pieces ``bezier (n_spans, p + 1, 2)`` keep ``clearance`` and the bounds.
 
     Parameters
@@ -163,6 +169,12 @@ def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth:
     tighten : int
         Once proved, rounds of splitting the pieces nearest an obstacle to tighten the reported
         lower bound of the clearance.
+    samples : callable, optional
+        Returns ``(clearance, bounds margin)`` of points of the curve. Called once, when a piece
+        fails before any split: a point closer than the clearance or outside the bounds (beyond
+        twice the slack) lies in some hull of every subdivision, so no split can prove the curve,
+        and it is refuted at once (a curve that fails the hulls usually does so, after splits that
+        cost more).
     """
     tol = contact_tolerance(world)
     x0, y0, x1, y1 = world.bounds
@@ -191,10 +203,15 @@ def prove_hull(bezier: np.ndarray, world: World, clearance: float, *, max_depth:
         end_in = world.bounds_margin(ends) >= -tol
         if np.any(end_clear < clearance - tol) or not np.all(end_in):
             return HullProof(False, True, float(end_clear.min()), bool(np.all(end_in)), n)
+        if depth == 0 and samples is not None:
+            # twice the slack: a sample is computed otherwise than the hulls, and its rounding
+            # must not refute a curve the hulls would prove
+            s_clear, s_margin = samples()
+            if np.any(s_clear < clearance - 2 * tol) or np.any(s_margin < -2 * tol):
+                return HullProof(False, True, float(s_clear.min()), bool(np.all(s_margin >= -2 * tol)), n)
         if depth == max_depth:
             break
-        left, right = _split(bad)
-        cur = np.concatenate([left, right])
+        cur = _split(bad)
     lower = float(np.concatenate(proved_d).min(initial=np.inf))
     return HullProof(False, False, lower, False, n)
 
@@ -211,8 +228,7 @@ def _tighten(world: World, pieces: np.ndarray, dist: np.ndarray, rounds: int, wi
         near = np.argsort(dist, kind="stable")[:width]
         kids = pieces[near]
         for _ in range(depth):
-            left, right = _split(kids)
-            kids = np.concatenate([left, right])
+            kids = _split(kids)
         keep = np.ones(len(pieces), dtype=bool)
         keep[near] = False
         pieces = np.concatenate([pieces[keep], kids])

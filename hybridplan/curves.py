@@ -262,11 +262,14 @@ class BSplineCurve:
         """Arc length by 8-point Gauss-Legendre quadrature on 16 pieces of every knot span."""
         a, b = self.domain
         edges = np.unique(self.knots[(self.knots >= a) & (self.knots <= b)])
-        fine = np.unique(np.concatenate([np.linspace(lo, hi, 17) for lo, hi in zip(edges[:-1], edges[1:])]))
+        # every span cut in 16 at once: np.linspace with array ends uses the scalar call's arithmetic
+        fine = np.unique(np.linspace(edges[:-1], edges[1:], 17, axis=1))
         lo, hi = fine[:-1], fine[1:]
         half = 0.5 * (hi - lo)
         u = (0.5 * (hi + lo))[:, None] + half[:, None] * _GL_X
-        speed = np.linalg.norm(self(u.ravel(), 1), axis=1).reshape(u.shape)
+        v = self(u.ravel(), 1)
+        # |v| as np.linalg.norm computes it (a sum of two squares), without its overhead
+        speed = np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1]).reshape(u.shape)
         return float(np.sum(half * (speed @ _GL_W)))
 
     def bezier_points(self) -> np.ndarray:

@@ -23,14 +23,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from itertools import combinations
+from itertools import chain, combinations
 
 import numpy as np
 
 from .decompose import convex_pieces, cross2
 from .squares import grid_rectangles
 
-__all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes", "points_inside_hulls"]
+__all__ = ["ConvexObstacles", "convex_obstacles", "separating_planes", "points_inside_hulls", "index_pairs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,9 +134,22 @@ def _closest_on_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndar
     return a + np.clip(t, 0.0, 1.0)[..., None] * ab
 
 
-def _pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
+@lru_cache(maxsize=16)
+def index_pairs(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs ``i < j`` of ``m`` points, in the order of ``itertools.combinations`` (cached:
+    ``np.triu_indices`` costs more than the small plane and distance computations that use it;
+    read-only)."""
     i, j = np.triu_indices(m, k=1)
+    i.flags.writeable = j.flags.writeable = False
     return i, j
+
+
+@lru_cache(maxsize=16)
+def _triples(m: int) -> np.ndarray:
+    """The index triples ``a < b < c`` of ``m`` points, ``(3, T)`` (cached, read-only)."""
+    out = np.array(list(combinations(range(m), 3)), dtype=np.intp).reshape(-1, 3).T.copy()
+    out.flags.writeable = False
+    return out
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,7 +161,7 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _circle_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, o_idx: np.ndarray, clearance: float):
     q = sets[s_idx]                                   # (P, m, 2)
     o = obs.centers[o_idx]                            # (P, 2)
-    i, j = _pairs(q.shape[1])
+    i, j = index_pairs(q.shape[1])
     cand = _closest_on_segments(o[:, None, :], q[:, i], q[:, j])  # (P, npairs, 2)
     d = np.linalg.norm(cand - o[:, None, :], axis=-1)
     k = np.argmin(d, axis=1)
@@ -170,15 +183,16 @@ def points_inside_hulls(hulls: np.ndarray, points: np.ndarray) -> np.ndarray:
     A point is strictly inside the convex hull of a small set iff it is strictly inside one of the
     triangles of the set's points (points on the hull's diagonals are caught by distance tests).
     """
-    m = hulls.shape[1]
-    out = np.zeros(len(points), dtype=bool)
-    for a, b, c in combinations(range(m), 3):
-        pa, pb, pc = hulls[:, a], hulls[:, b], hulls[:, c]
-        d1 = cross2(pb - pa, points - pa)
-        d2 = cross2(pc - pb, points - pb)
-        d3 = cross2(pa - pc, points - pc)
-        out |= ((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))
-    return out
+    a, b, c = _triples(hulls.shape[1])
+    if not a.size:
+        return np.zeros(len(points), dtype=bool)
+    # all triangles at once: (S, T, 2) corners against the points broadcast along T
+    pa, pb, pc = hulls[:, a], hulls[:, b], hulls[:, c]
+    x = np.asarray(points)[:, None, :]
+    d1 = cross2(pb - pa, x - pa)
+    d2 = cross2(pc - pb, x - pb)
+    d3 = cross2(pa - pc, x - pc)
+    return (((d1 > 0) & (d2 > 0) & (d3 > 0)) | ((d1 < 0) & (d2 < 0) & (d3 < 0))).any(axis=1)
 
 
 def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_idx: np.ndarray, clearance: float):
@@ -189,7 +203,7 @@ def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_i
     sizes = obs.piece_sizes[k_idx]
     rows = np.arange(len(k_idx))
     w[rows, sizes - 1] = v[rows, 0]
-    i, j = _pairs(q.shape[1])
+    i, j = index_pairs(q.shape[1])
     # candidate 1: closest points (vertices of q to edges of v, vertices of v to pair segments of q)
     c1 = _closest_on_segments(q[:, :, None, :], v[:, None, :, :], w[:, None, :, :])   # (P, m, E, 2)
     d1 = q[:, :, None, :] - c1
@@ -245,7 +259,7 @@ def _square_planes(sets, obs, s_idx, q_idx, clearance):
     lo, hi = c - h, c + h
     d1 = q - np.clip(q, lo[:, None, :], hi[:, None, :])                       # (P, m, 2)
     v = c[:, None, :] + h[:, None, :] * _SQUARE                               # (P, 4, 2)
-    i, j = _pairs(q.shape[1])
+    i, j = index_pairs(q.shape[1])
     d2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :]) - v[:, :, None, :]
     dirs = np.concatenate([d1, d2.reshape(len(q), -1, 2)], axis=1)
     rows = np.arange(len(q))
@@ -286,13 +300,12 @@ def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: in
     """
     order = np.lexsort((gap, set_index))
     set_index, normals, offsets, kinds, idx, gap = (x[order] for x in (set_index, normals, offsets, kinds, idx, gap))
-    bounds = np.flatnonzero(np.diff(set_index)) + 1
+    bounds = np.flatnonzero(set_index[1:] != set_index[:-1]) + 1
     starts = np.concatenate([[0], bounds])
     ends = np.concatenate([bounds, [len(set_index)]])
     sizes = ends - starts
-    keep = np.zeros(len(set_index), dtype=bool)
-    for a, b in zip(starts[sizes <= few], ends[sizes <= few]):
-        keep[a:b] = True
+    # the planes of small sets are all kept (every plane of a set is laid out in one run)
+    keep = np.repeat(sizes <= few, sizes)
     big = np.flatnonzero(sizes > few)
     big = big[np.argsort(sizes[big], kind="stable")]
     g0 = 0
@@ -368,11 +381,12 @@ def separating_planes(sets: np.ndarray, obs: ConvexObstacles, clearance: float, 
         if tree is None:
             continue
         hits = tree.query_ball_point(centre, radius + reach + r_max + clearance)
-        counts = np.fromiter((len(h) for h in hits), dtype=int, count=len(hits))
-        if not counts.sum():
+        counts = np.fromiter(map(len, hits), dtype=int, count=len(hits))
+        total = int(counts.sum())
+        if not total:
             continue
         s_idx = np.repeat(np.arange(len(sets)), counts)
-        o_idx = np.fromiter((k for h in hits for k in h), dtype=int, count=int(counts.sum()))
+        o_idx = np.fromiter(chain.from_iterable(hits), dtype=int, count=total)
         if kind == 2:
             # the plane below leaves a set at least the distance from its bounding box to the
             # rectangle, less the clearance, of slack: rectangles that far (with a margin for

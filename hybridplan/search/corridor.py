@@ -87,7 +87,7 @@ def span_sets(ctrl: np.ndarray, bezier: np.ndarray) -> np.ndarray:
 
 
 def span_constraints(ctrl: np.ndarray, bezier: np.ndarray, set_index: np.ndarray, normals: np.ndarray,
-                     offsets: np.ndarray, k: int, reach: float):
+                     offsets: np.ndarray, k: int, reach: float, sets: np.ndarray | None = None):
     """The ``k`` tightest planes of every span and the trust radius of every control point.
 
     Parameters
@@ -103,6 +103,8 @@ def span_constraints(ctrl: np.ndarray, bezier: np.ndarray, set_index: np.ndarray
         Most planes kept per span (fewer when no span has that many).
     reach : float
         Obstacles beyond ``reach`` of a span got no plane, so no point may move that far.
+    sets : ndarray (n_spans, p + 1, 2), optional
+        :func:`span_sets` of ``ctrl`` and ``bezier``, when the caller has it already.
 
     Returns
     -------
@@ -118,10 +120,10 @@ def span_constraints(ctrl: np.ndarray, bezier: np.ndarray, set_index: np.ndarray
     n_spans, p1 = bezier.shape[:2]
     if len(set_index):
         # a plane with more slack than the trust radius (at most `reach`) cannot become active
-        pts = span_sets(ctrl, bezier)
+        pts = span_sets(ctrl, bezier) if sets is None else sets
         gap = np.einsum("qi,qri->qr", normals, pts[set_index]).min(axis=1) - offsets
         near = gap < reach
-        set_index, normals, offsets = set_index[near], normals[near], offsets[near]
+        set_index, normals, offsets, gap = set_index[near], normals[near], offsets[near], gap[near]
     if len(set_index):
         # as few rows as the busiest span needs (bucketed, so that few QP shapes are built)
         busiest = int(np.bincount(set_index, minlength=n_spans).max())
@@ -134,8 +136,6 @@ def span_constraints(ctrl: np.ndarray, bezier: np.ndarray, set_index: np.ndarray
     rho = np.full(len(ctrl), float(reach))
     if not len(set_index):
         return out_n, out_b, rho
-    pts = span_sets(ctrl, bezier)
-    gap = np.einsum("qi,qri->qr", normals, pts[set_index]).min(axis=1) - offsets
     order = np.lexsort((gap, set_index))
     si, nn, bb, gap = set_index[order], normals[order], offsets[order], gap[order]
     first = np.searchsorted(si, np.arange(n_spans), side="left")
@@ -146,6 +146,7 @@ def span_constraints(ctrl: np.ndarray, bezier: np.ndarray, set_index: np.ndarray
     dropped = rank == k
     span_rho = np.full(n_spans, float(reach))
     span_rho[si[dropped]] = np.minimum(reach, np.maximum(gap[dropped], 0.0))
+    # point i belongs to spans i - p .. i: the least span radius over that window
     for i in range(p1):
-        np.minimum.at(rho, np.arange(n_spans) + i, span_rho)
+        np.minimum(rho[i: i + n_spans], span_rho, out=rho[i: i + n_spans])
     return out_n, out_b, rho

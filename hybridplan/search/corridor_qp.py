@@ -26,6 +26,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .corridor import PAD
+
 __all__ = ["solve_corridor_qp", "qp_solver"]
 
 _LOCK = threading.Lock()
@@ -80,9 +82,13 @@ def qp_solver(n: int, n_spans: int, k: int, degree: int, weight: float, solver: 
 
 @lru_cache(maxsize=64)
 def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: tuple):
-    """The fixed data of one QP shape (cached): the constraint matrix's sparsity split into the free
-    points' columns (in CSC order) and the held points' columns (moved to the right-hand side),
-    the energy matrix, and the free points' Hessian."""
+    """The fixed data of one QP shape (cached, read-only): the constraint matrix's sparsity split into
+    the free points' columns (in CSC order) and the held points' columns (moved to the right-hand
+    side), the free points' Hessian and the held points' block of the energy matrix (for the linear
+    term), and where the entries of both sit in the energy's band (for reweighted energies).
+
+    Index arrays handed to ``scipy.sparse`` are ``int32``: its constructor then keeps them as they
+    are instead of checking their contents for a narrower type."""
     import scipy.sparse as sp
 
     p1 = degree + 1
@@ -92,7 +98,8 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
     point = (s_ + i_).ravel()
     coord = d_.ravel()
     m = _energy_matrix(n, weight)
-    free = np.setdiff1d(np.arange(n), fixed)
+    fixed_idx = np.array(fixed, dtype=np.intp)
+    free = np.setdiff1d(np.arange(n), fixed_idx)
     slot = np.full(n, -1)
     slot[free] = np.arange(len(free))
     is_free = slot[point] >= 0
@@ -102,73 +109,89 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
     indptr = np.searchsorted(col[order], np.arange(2 * len(free) + 1))
     h_free = sp.csc_matrix(np.kron(2.0 * (m[np.ix_(free, free)] + PROX * np.eye(len(free))), np.eye(2)))
     # the band of the free points' Hessian for any pentadiagonal energy: pairs (a, b) of free slots
-    # with |free[a] - free[b]| <= 2, each for x and y, in CSC order of the interleaved coordinates
+    # with |free[a] - free[b]| <= 2, each for x and y, in CSC order of the interleaved coordinates;
+    # entry (r, c) of the energy is entry (r, 2 + c - r) of its (n, 5) band
     fa, fb = np.nonzero(np.abs(free[:, None] - free[None, :]) <= 2)
     ha, hb = np.repeat(fa, 2), np.repeat(fb, 2)
     hr, hc = 2 * ha + np.tile([0, 1], len(fa)), 2 * hb + np.tile([0, 1], len(fa))
     h_perm = np.lexsort((hr, hc))
     h_indptr = np.searchsorted(hc[h_perm], np.arange(2 * len(free) + 1))
+    h_band = (5 * free[ha] + 2 + free[hb] - free[ha])[h_perm]
+    h_prox = (2.0 * PROX * (ha == hb))[h_perm]
+    # the free points' rows of the held points' columns, dense (the linear term's matrix), and its
+    # entries within the band
+    g_block = m[np.ix_(free, fixed_idx)]
+    gr, gc = np.nonzero(np.abs(free[:, None] - fixed_idx[None, :]) <= 2)
     held = np.flatnonzero(~is_free)
     hslot = np.full(n, -1)
-    hslot[list(fixed)] = np.arange(len(fixed))
+    hslot[fixed_idx] = np.arange(len(fixed))
     held_pos = 2 * hslot[point[held]] + coord[held]     # position in the held points' coordinates
     entry_col = np.repeat(np.arange(2 * len(free)), np.diff(indptr))   # column of each entry, CSC order
-    return dict(order=order, indices=rows[order], indptr=indptr, entry_col=entry_col, n_rows=n_spans * k * p1,
-                free=free,
-                h_free=h_free, m=m, held=held, held_rows=rows[held], held_pos=held_pos,
-                h_pairs=(ha, hb), h_perm=h_perm, h_indices=hr[h_perm], h_indptr=h_indptr)
-
-
-def _weighted_energy(n: int, weight: float, seg_w: np.ndarray) -> np.ndarray:
-    """``sum w_i |P_{i+1} - P_i|^2 + weight sum |second differences|^2`` as a dense ``(n, n)`` matrix
-    (pentadiagonal: its bands are written directly)."""
-    w = np.asarray(seg_w, dtype=float)
-    m = np.zeros((n, n))
-    i = np.arange(n - 1)
-    # D1^T diag(w) D1: w_i on (i, i) and (i + 1, i + 1), -w_i on (i, i + 1) and (i + 1, i)
-    np.add.at(m, (i, i), w)
-    np.add.at(m, (i + 1, i + 1), w)
-    m[i, i + 1] -= w
-    m[i + 1, i] -= w
-    if weight > 0 and n >= 3:
-        m += weight * _second_difference_energy(n)
-    return m
-
-
-@lru_cache(maxsize=64)
-def _second_difference_energy(n: int) -> np.ndarray:
-    d2 = np.diff(np.eye(n), n=2, axis=0)
-    out = d2.T @ d2
-    out.flags.writeable = False
+    out = dict(order=order, indices=rows[order].astype(np.int32), indptr=indptr.astype(np.int32),
+               entry_col=entry_col, n_rows=n_spans * k * p1, free=free, fixed=fixed_idx,
+               h_free=h_free, g_block=g_block, g_at=gr * len(fixed) + gc, g_band=5 * free[gr] + 2 + fixed_idx[gc] - free[gr],
+               held=held, held_rows=rows[held], held_pos=held_pos,
+               h_band=h_band, h_prox=h_prox, h_indices=hr[h_perm].astype(np.int32),
+               h_indptr=h_indptr.astype(np.int32), h_shape=h_free.shape)
+    # read-only, except the index arrays handed to PIQP as they are (its bindings want writeable ones)
+    for key in ("order", "entry_col", "free", "fixed", "g_block", "g_at", "g_band", "held", "held_rows",
+                "held_pos", "h_band", "h_prox"):
+        out[key].flags.writeable = False
     return out
 
 
-def _free_hessian(m: np.ndarray, st: dict):
-    """``2 (m_ff + PROX I)`` on the free points, each coordinate separately, as a CSC matrix whose
-    pattern (the pentadiagonal band, interleaved x/y) is cached in the structure ``st``."""
-    import scipy.sparse as sp
+def _weighted_band(n: int, weight: float, seg_w: np.ndarray) -> np.ndarray:
+    """``sum w_i |P_{i+1} - P_i|^2 + weight sum |second differences|^2`` as its ``(n, 5)`` band:
+    entry ``(r, c)`` of the (pentadiagonal) matrix is ``band[r, 2 + c - r]``; the places outside the
+    matrix are left zero. Each entry is rounded as in the dense sum ``D1^T diag(w) D1 + weight D2^T D2``."""
+    w = np.asarray(seg_w, dtype=float)
+    band = np.zeros((n, 5))
+    # D1^T diag(w) D1: w_i + w_{i-1} on the diagonal, -w_i beside it
+    band[:-1, 2] = w
+    band[1:, 2] += w
+    band[:-1, 3] = 0.0 - w
+    band[1:, 1] = 0.0 - w
+    if weight > 0 and n >= 3:
+        band += weight * _second_difference_band(n)
+    return band
 
-    a, b = st["h_pairs"]
-    vals = 2.0 * m[st["free"][a], st["free"][b]] + 2.0 * PROX * (a == b)
-    return sp.csc_matrix((vals[st["h_perm"]], st["h_indices"], st["h_indptr"]), shape=st["h_free"].shape)
+
+@lru_cache(maxsize=64)
+def _second_difference_band(n: int) -> np.ndarray:
+    """``D2^T D2`` of ``n`` points as its ``(n, 5)`` band (cached, read-only; zero outside the matrix)."""
+    d2 = np.diff(np.eye(n), n=2, axis=0)
+    dense = d2.T @ d2
+    out = np.zeros((n, 5))
+    for off in range(-2, 3):
+        diag = np.diagonal(dense, off)
+        if off >= 0:
+            out[: n - off, 2 + off] = diag
+        else:
+            out[-off:, 2 + off] = diag
+    out.flags.writeable = False
+    return out
 
 
 def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
     import piqp
     import scipy.sparse as sp
 
-    from .corridor import PAD
-
     n = len(ctrl)
     n_spans, k = normals.shape[:2]
     p1 = bezier.shape[1]
     st = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
-    free = st["free"]
+    free, fixed_idx = st["free"], st["fixed"]
+    h_free, g_block = st["h_free"], st["g_block"]
     if seg_w is not None:
-        m = _weighted_energy(n, weight, seg_w)
-        st = {**st, "m": m, "h_free": _free_hessian(m, st)}
+        # the reweighted energy's Hessian and held block, gathered from its band into the cached patterns
+        band = _weighted_band(n, weight, seg_w).ravel()
+        h_free = sp.csc_matrix((2.0 * band[st["h_band"]] + st["h_prox"], st["h_indices"], st["h_indptr"]),
+                               shape=st["h_shape"])
+        g_block = np.zeros(st["g_block"].shape)
+        g_block.flat[st["g_at"]] = band[st["g_band"]]
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
-    held = ctrl[list(fixed)].reshape(-1)
+    ctrl_fixed = ctrl[fixed_idx]
+    held = ctrl_fixed.reshape(-1)
     rhs = lba - np.bincount(st["held_rows"], weights=vals[st["held"]] * held[st["held_pos"]], minlength=len(lba))
     # the padding rows (x >= -PAD) are never active but cost the interior-point method about half
     # its iterations: the QP gets the real rows only (the same problem, the same solution)
@@ -178,13 +201,13 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
         a_free = sp.csc_matrix((vals[st["order"]], st["indices"], st["indptr"]), shape=(st["n_rows"], n_cols))
     else:
         kept = real[st["indices"]]
-        new_row = np.cumsum(real) - 1
-        indptr = np.zeros(n_cols + 1, dtype=np.int64)
+        new_row = np.cumsum(real, dtype=np.int32) - np.int32(1)
+        indptr = np.zeros(n_cols + 1, dtype=np.int32)
         np.cumsum(np.bincount(st["entry_col"][kept], minlength=n_cols), out=indptr[1:])
-        a_free = sp.csc_matrix((vals[st["order"]][kept], new_row[st["indices"][kept]], indptr),
-                               shape=(int(real.sum()), n_cols))
+        a_free = sp.csc_matrix((vals[st["order"][kept]], new_row[st["indices"][kept]], indptr),
+                               shape=(int(new_row[-1]) + 1, n_cols))
         rhs = rhs[real]
-    g = (2.0 * (st["m"][np.ix_(free, list(fixed))] @ ctrl[list(fixed)]) - 2.0 * PROX * ctrl[free]).reshape(-1)
+    g = (2.0 * (g_block @ ctrl_fixed) - 2.0 * PROX * ctrl[free]).reshape(-1)
     solver = piqp.SparseSolver()
     solver.settings.verbose = False
     # the variables run along the curve, so the KKT system is banded: PIQP's multistage
@@ -192,7 +215,7 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
     solver.settings.kkt_solver = piqp.KKTSolver.sparse_multistage
     solver.settings.eps_abs = 1e-10
     solver.settings.eps_rel = 1e-10
-    solver.setup(st["h_free"], g, None, None, a_free, rhs, np.full(len(rhs), np.inf),
+    solver.setup(h_free, g, None, None, a_free, rhs, np.full(len(rhs), np.inf),
                  lo[free].reshape(-1), hi[free].reshape(-1))
     status = solver.solve()
     name = str(status).split(".")[-1]
@@ -268,8 +291,6 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
 
 
 def _row_bounds(offsets: np.ndarray, p1: int, tighten: float) -> np.ndarray:
-    from .corridor import PAD
-
     lba = np.repeat(offsets[..., None], p1, axis=-1)
     if tighten:
         add = np.where(offsets > -PAD, tighten, 0.0)[..., None] * np.ones(p1)

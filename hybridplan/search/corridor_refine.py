@@ -121,8 +121,12 @@ class CorridorOutcome:
     n_control_points: int = 0
 
 
+def _segment_lengths(p: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(np.diff(p, axis=0), axis=1)
+
+
 def _polygon_length(p: np.ndarray) -> float:
-    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    return float(np.sum(_segment_lengths(p)))
 
 
 def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOptions | None = None, *,
@@ -167,31 +171,34 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     delta = options.margin
     blo = (np.array([x0, y0]) - centre) / scale + delta
     bhi = (np.array([x1, y1]) - centre) / scale - delta
-    history = [_polygon_length(P) * scale]
+    seg = _segment_lengths(P)       # of the current iterate: the reweighting and the history use them
+    history = [float(np.sum(seg)) * scale]
     reweight = options.objective == "length"
 
-    def objective(Q):
+    def objective(Q, Q_sets):
         # the length objective stops on the curve's own length: its control polygon's length can
         # rise while the curve still shortens
-        return bezier_length(span_sets(Q, bez)) if reweight else energy(Q, options.smoothing)
+        return bezier_length(Q_sets) if reweight else energy(Q, options.smoothing)
 
     # the best iterate is a QP's answer, never the route itself: the route may touch obstacles
     # exactly (an oracle route at clearance 0), every QP answer keeps the margin from its planes
     best_P, best_e, stall = None, np.inf, 0
     status, message, it = "max_iterations", "", 0
+    # the spans' Bezier points of the current iterate, computed once per iterate: they feed the
+    # planes, the constraint selection, the check of the QP's answer and the objective
+    P_sets = span_sets(P, bez)
     for it in range(1, options.max_iterations + 1):
         if deadline is not None and time.perf_counter() >= deadline:
             status, message, it = "time_limit", "the time limit ran out", it - 1
             break
-        si, nn, bb = separating_planes(span_sets(P, bez), obs, c, reach)
-        rows_n, rows_b, rho = span_constraints(P, bez, si, nn, bb, options.rows_per_point, reach)
+        si, nn, bb = separating_planes(P_sets, obs, c, reach)
+        rows_n, rows_b, rho = span_constraints(P, bez, si, nn, bb, options.rows_per_point, reach, sets=P_sets)
         step = rho / np.sqrt(2.0)
         lo = np.maximum(blo, P - step[:, None])
         hi = np.minimum(bhi, P + step[:, None])
         lo = np.minimum(lo, hi)
         seg_w = None
         if reweight:
-            seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
             floor = 0.25 * max(float(seg.mean()), 1e-300)
             seg_w = floor * 4.0 / np.maximum(seg, floor)  # ~1 for typical segments
         Pn, ok, qp_status = solve_corridor_qp(P, bez, rows_n, rows_b, lo, hi, tighten=delta,
@@ -206,12 +213,14 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
             status, message, it = "qp_failed", f"the QP failed ({qp_status})", it - 1
             break
         # the solver's answer is trusted only where it keeps every plane (its tolerances are not ours)
-        if len(si) and float((np.einsum("qd,qrd->qr", nn, span_sets(Pn, bez)[si]) - bb[:, None]).min()) < -ROUNDING:
+        Pn_sets = span_sets(Pn, bez)
+        if len(si) and float((np.einsum("qd,qrd->qr", nn, Pn_sets[si]) - bb[:, None]).min()) < -ROUNDING:
             status, message, it = "qp_inexact", "the QP's solution crossed a plane; the last feasible iterate kept", it - 1
             break
-        e_new = objective(Pn)
-        P = Pn
-        history.append(_polygon_length(P) * scale)
+        e_new = objective(Pn, Pn_sets)
+        P, P_sets = Pn, Pn_sets
+        seg = _segment_lengths(P)
+        history.append(float(np.sum(seg)) * scale)
         # reweighting is not monotone from one step to the next: stop after `patience` steps
         # without a new best (the energy objective is monotone: patience 1), keep the best iterate
         if best_P is None or e_new < best_e * (1.0 - options.tol):

@@ -23,6 +23,10 @@ from scipy.spatial import cKDTree
 
 from .geometry import _KEY, _TWO_PI, _circle_segment_angles, _unit
 
+#: with at most this many positive-radius disks, the crossing disks are found among all of them
+#: (one broadcast) instead of by a k-d tree query
+SMALL = 64
+
 
 class ArcRuns:
     """The blocked runs of the disks of a :class:`.problem._Problem`, built on demand."""
@@ -37,8 +41,57 @@ class ArcRuns:
         self.run_start = np.zeros(0)
         self.run_end = np.zeros(0)
         self._pos = np.nonzero(~prob.is_point)[0]
-        self._tree = cKDTree(prob.C[self._pos]) if len(self._pos) > 1 else None
+        self._tree = None  # k-d tree of the positive-radius disks, built when first needed
+        self._poly = None  # the polygons' edge data, built when first needed
         self._rmax = float(prob.R[self._pos].max()) if len(self._pos) else 0.0
+
+    def _neighbours(self):
+        if self._tree is None:
+            self._tree = cKDTree(self.prob.C[self._pos])
+        return self._tree
+
+    def _polygon_data(self):
+        """The polygons' grown boxes ``(P, 4)``, their offset edges ``sa -> sb`` (both sides of every
+        edge when ``cp > 0``, the edges themselves otherwise) with their polygon ``pe``, and per disk
+        the angles of the outward normals of the two edges at its vertex (NaN for other disks).
+
+        Computed for all polygons at once with the arithmetic of a per-polygon pass: every value is
+        the same, and the runs depend only on the set of cuts, not on their order."""
+        if self._poly is not None:
+            return self._poly
+        prob = self.prob
+        vs = [v for v, _, _ in prob.polys]
+        k = np.array([len(v) for v in vs])
+        first = np.cumsum(k) - k
+        pid = np.repeat(np.arange(len(vs)), k)
+        local = np.arange(int(k.sum())) - first[pid]
+        a = np.concatenate(vs)
+        b = a[first[pid] + (local + 1) % k[pid]]
+        ed = b - a
+        nrm = np.stack([ed[:, 1], -ed[:, 0]], axis=1) / np.linalg.norm(ed, axis=1)[:, None]  # outward (ccw)
+        if prob.cp > 0:
+            sa = np.concatenate([a + prob.cp * nrm, a - prob.cp * nrm])
+            sb = np.concatenate([b + prob.cp * nrm, b - prob.cp * nrm])
+            pe = np.concatenate([pid, pid])
+        else:
+            sa, sb, pe = a, b, pid
+        n_out = np.full(prob.m, np.nan)
+        n_in = np.full(prob.m, np.nan)
+        own = np.nonzero((prob.owner >= 0) & ~prob.is_point)[0]
+        if len(own):
+            # which vertex each vertex disk sits on (the nearest vertex of its polygon, the first
+            # of equals: vertices padded with inf), and the normals of its two edges
+            po = prob.owner[own]
+            vpad = np.full((len(vs), int(k.max()), 2), np.inf)
+            vpad[pid, local] = a
+            vid = np.argmin(np.linalg.norm(prob.C[own][:, None, :] - vpad[po], axis=2), axis=1)
+            no = nrm[first[po] + vid]
+            ni = nrm[first[po] + (vid - 1) % k[po]]
+            n_out[own] = np.arctan2(no[:, 1], no[:, 0])
+            n_in[own] = np.arctan2(ni[:, 1], ni[:, 0])
+        box = np.stack([bx for _, bx, _ in prob.polys])
+        self._poly = (box, sa, sb, pe, n_out, n_in)
+        return self._poly
 
     def build_all(self):
         """Build every disk's runs (slot = disk order)."""
@@ -70,12 +123,18 @@ class ArcRuns:
         n = len(disks)
         C, R = prob.C[disks], prob.R[disks]
         idx_list, ang_list = [], []
-        # disk-disk crossings
-        if self._tree is not None:
-            nb = self._tree.query_ball_point(C, R + self._rmax + e, return_sorted=False)
+        # disk-disk crossings: the pairs that cross are found the same way among all disks (few)
+        # or among the k-d tree's neighbours (a superset of the crossing ones: the ball has slack e)
+        I = J = None
+        if len(self._pos) > 1 and len(self._pos) <= SMALL:
+            I = np.repeat(np.arange(n), len(self._pos))
+            J = np.tile(self._pos, n)
+        elif len(self._pos) > 1:
+            nb = self._neighbours().query_ball_point(C, R + self._rmax + e, return_sorted=False)
             lens = np.fromiter((len(x) for x in nb), dtype=np.int64, count=n)
             I = np.repeat(np.arange(n), lens)
             J = self._pos[np.fromiter((j for x in nb for j in x), dtype=np.int64, count=int(lens.sum()))]
+        if I is not None:
             keep = disks[I] != J
             I, J = I[keep], J[keep]
             dv = prob.C[J] - C[I]
@@ -87,41 +146,30 @@ class ArcRuns:
             al = np.arccos(np.clip((RI ** 2 + d ** 2 - RJ ** 2) / (2 * RI * d), -1.0, 1.0))
             idx_list += [I, I]
             ang_list += [phi - al, phi + al]
-        # the sides of the bounds
+        # the sides of the bounds, all four at once: x = x0, x1 (arccos) and y = y0, y1 (arcsin)
         x0, y0, x1, y1 = prob.bounds
-        for k, val in ((0, x0), (0, x1), (1, y0), (1, y1)):
-            q = (val - C[:, k]) / R
-            m = np.abs(q) <= 1
-            base = np.arccos(np.clip(q[m], -1, 1)) if k == 0 else np.arcsin(np.clip(q[m], -1, 1))
-            ii = np.nonzero(m)[0]
-            idx_list += [ii, ii]
-            ang_list += [base, -base] if k == 0 else [base, math.pi - base]
-        # polygons: crossings with the (offset) edges; own vertex disks: the edge normals
-        owner = prob.owner[disks]
-        for pi, (v, box, poly) in enumerate(prob.polys):
-            near = np.all(C + R[:, None] >= box[:2], axis=1) & np.all(C - R[:, None] <= box[2:], axis=1)
-            ii = np.nonzero(near)[0]
-            if len(ii) == 0:
-                continue
-            a, b = v, np.roll(v, -1, axis=0)
-            ed = b - a
-            nrm = np.stack([ed[:, 1], -ed[:, 0]], axis=1) / np.linalg.norm(ed, axis=1)[:, None]  # outward (ccw)
-            if prob.cp > 0:
-                sa = np.concatenate([a + prob.cp * nrm, a - prob.cp * nrm])
-                sb = np.concatenate([b + prob.cp * nrm, b - prob.cp * nrm])
-            else:
-                sa, sb = a, b
-            (w1, w2), (g1, g2) = _circle_segment_angles(C[ii][:, None, :], R[ii][:, None], sa[None], sb[None])
-            idx_list += [ii[w1[0]], ii[w2[0]]]
-            ang_list += [g1, g2]
-            own = np.nonzero(owner == pi)[0]
+        q = (np.array([x0, x1, y0, y1]) - C[:, [0, 0, 1, 1]]) / R[:, None]
+        ii, col = np.nonzero(np.abs(q) <= 1)  # (no clipping needed: |q| <= 1)
+        q = q[ii, col]
+        isx = col < 2
+        ac, asn = np.arccos(q), np.arcsin(q)
+        idx_list += [ii, ii]
+        ang_list += [np.where(isx, ac, asn), np.where(isx, -ac, math.pi - asn)]
+        # polygons: crossings with the (offset) edges of the polygons whose grown box each disk
+        # meets, all (disk, edge) pairs at once; own vertex disks: the edge normals
+        if prob.polys:
+            box, sa, sb, pe, n_out, n_in = self._polygon_data()
+            near = (np.all(C[:, None, :] + R[:, None, None] >= box[None, :, :2], axis=2)
+                    & np.all(C[:, None, :] - R[:, None, None] <= box[None, :, 2:], axis=2))
+            ii, ee = np.nonzero(near[:, pe])
+            if len(ii):
+                (w1, w2), (g1, g2) = _circle_segment_angles(C[ii], R[ii], sa[ee], sb[ee])
+                idx_list += [ii[w1[0]], ii[w2[0]]]
+                ang_list += [g1, g2]
+            own = np.nonzero(prob.owner[disks] >= 0)[0]
             if len(own):
-                # which vertex each own disk sits on, and the normals of its two edges
-                vid = np.argmin(np.linalg.norm(C[own][:, None, :] - v[None], axis=2), axis=1)
-                n_out = nrm[vid]
-                n_in = nrm[(vid - 1) % len(v)]
                 idx_list += [own, own]
-                ang_list += [np.arctan2(n_out[:, 1], n_out[:, 0]), np.arctan2(n_in[:, 1], n_in[:, 0])]
+                ang_list += [n_out[disks[own]], n_in[disks[own]]]
         # always cut at 0 and 2 pi so that no piece wraps
         idx_list += [np.arange(n), np.arange(n)]
         ang_list += [np.zeros(n), np.full(n, _TWO_PI)]

@@ -37,37 +37,56 @@ class _DiskBuckets:
         self.ny = max(1, int(math.ceil((bounds[3] - bounds[1]) / h)))
         n = len(radii)
         if n == 0:
-            self.start = np.zeros(self.nx * self.ny + 1, dtype=np.int64)
-            self.items = np.zeros(0, dtype=np.int64)
+            self._lists = (np.zeros(self.nx * self.ny + 1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+            self.span = np.zeros((4, 0), dtype=np.int64)
             return
         ix0, iy0 = self.cell_xy(centers - radii[:, None])
         ix1, iy1 = self.cell_xy(centers + radii[:, None])
-        wx, wy = ix1 - ix0 + 1, iy1 - iy0 + 1
-        cnt = wx * wy
-        disk = np.repeat(np.arange(n), cnt)
-        local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-        cx = ix0[disk] + local % wx[disk]
-        cy = iy0[disk] + local // wx[disk]
-        cell = cx * self.ny + cy
-        order = np.argsort(cell, kind="stable")
-        self.items = disk[order]
-        self.start = np.searchsorted(cell[order], np.arange(self.nx * self.ny + 1))
+        # the cells of disk k are the block span[0, k] .. span[2, k] (x) by span[1, k] .. span[3, k] (y)
+        self.span = np.stack([ix0, iy0, ix1, iy1])
+        self._lists = None  # the cells' lists, built when first gathered (small worlds use span)
+
+    @property
+    def lists(self):
+        """``(start, items)``: the disks of cell ``c`` are ``items[start[c] : start[c + 1]]``."""
+        if self._lists is None:
+            ix0, iy0, ix1, iy1 = self.span
+            wx, wy = ix1 - ix0 + 1, iy1 - iy0 + 1
+            cnt = wx * wy
+            disk = np.repeat(np.arange(len(cnt)), cnt)
+            local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+            cx = ix0[disk] + local % wx[disk]
+            cy = iy0[disk] + local // wx[disk]
+            cell = cx * self.ny + cy
+            order = np.argsort(cell, kind="stable")
+            self._lists = (np.searchsorted(cell[order], np.arange(self.nx * self.ny + 1)), disk[order])
+        return self._lists
 
     def cell_xy(self, pts):
-        ix = np.clip(np.floor((pts[..., 0] - self.x0) / self.h), 0, self.nx - 1).astype(np.int64)
-        iy = np.clip(np.floor((pts[..., 1] - self.y0) / self.h), 0, self.ny - 1).astype(np.int64)
+        # (np.minimum / np.maximum: np.clip's value, without its Python-level dispatch)
+        ix = np.minimum(np.maximum(np.floor((pts[..., 0] - self.x0) / self.h), 0), self.nx - 1).astype(np.int64)
+        iy = np.minimum(np.maximum(np.floor((pts[..., 1] - self.y0) / self.h), 0), self.ny - 1).astype(np.int64)
         return ix, iy
+
+    def listed(self, ix0, iy0, ix1, iy1):
+        """Whether each disk is listed in some cell of the block ``ix0 .. ix1`` by ``iy0 .. iy1``
+        (arrays ``(n,)``): ``(n, disks)``, the pairs :meth:`gather` would give for those cells,
+        as one mask (for few disks)."""
+        sp = self.span
+        return ((ix0[:, None] <= sp[2]) & (ix1[:, None] >= sp[0])
+                & (iy0[:, None] <= sp[3]) & (iy1[:, None] >= sp[1]))
 
     def gather(self, cells, owner):
         """Expand ``(owner, cell)`` pairs into ``(owner, disk)`` pairs for the disks of each cell."""
-        s = self.start[cells]
-        cnt = self.start[cells + 1] - s
+        start, items = self.lists
+        s = start[cells]
+        cnt = start[cells + 1] - s
         tot = int(cnt.sum())
         if tot == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         own = np.repeat(owner, cnt)
         pos = np.arange(tot) - np.repeat(np.cumsum(cnt) - cnt, cnt) + np.repeat(s, cnt)
-        return own, self.items[pos]
+        return own, items[pos]
 
 
 def _circle_segment_angles(o, r, a, b):
@@ -89,29 +108,30 @@ def _circle_segment_angles(o, r, a, b):
 # tangents
 # ------------------------------------------------------------------------------------------------
 def _point_tangents(P, C, R, disks):
-    """Tangent segments from point ``P`` to disks (indices ``disks``): (Q, disk, theta)."""
+    """Tangent segments from point ``P`` to disks (indices ``disks``): (Q, disk, theta).
+
+    The tangents at ``phi + al`` of every disk first, then those at ``phi - al`` (a point-disk has
+    one tangent, to itself); both sets are computed in one array and selected with one mask."""
     Cd, Rd = C[disks], R[disks]
     v = P - Cd
     d = np.linalg.norm(v, axis=1)
     phi = np.arctan2(v[:, 1], v[:, 0])
     ok = d > 0
     al = np.arccos(np.clip(Rd / np.where(ok, d, 1.0), 0.0, 1.0))
-    pt = Rd == 0
-    qs, ds, ts = [], [], []
-    for sgn in (1.0, -1.0):
-        m = ok if sgn > 0 else ok & ~pt  # a point-disk has one tangent, to itself
-        th = np.mod(phi[m] + sgn * al[m], _TWO_PI)
-        qs.append(Cd[m] + Rd[m][:, None] * _unit(th))
-        ds.append(disks[m])
-        ts.append(th)
-    return np.concatenate(qs), np.concatenate(ds), np.concatenate(ts)
+    th = np.mod(np.stack([phi + al, phi - al]), _TWO_PI)
+    sgn, col = np.nonzero(np.stack([ok, ok & (Rd != 0)]))
+    th = th[sgn, col]
+    return Cd[col] + Rd[col][:, None] * _unit(th), disks[col], th
 
 
 def _bitangent_angles(C, R, I, J, tag=None):
     """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
     where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
     tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``. With ``tag`` (one value per
-    pair) the tag of each bitangent's pair is returned too, as a sixth array."""
+    pair) the tag of each bitangent's pair is returned too, as a sixth array.
+
+    Ordered by type, then as the pairs; the four types are computed in one ``(4, pairs)`` array
+    and selected with one mask."""
     dv = C[J] - C[I]
     d = np.linalg.norm(dv, axis=1)
     phi = np.arctan2(dv[:, 1], dv[:, 0])
@@ -119,28 +139,20 @@ def _bitangent_angles(C, R, I, J, tag=None):
     both_pt = (RI == 0) & (RJ == 0)
     any_pt = (RI == 0) | (RJ == 0)
     outer_ok = d > np.abs(RI - RJ)
-    bo = np.arccos(np.clip((RI - RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
+    dd = np.where(d > 0, d, 1.0)
+    bo = np.arccos(np.clip((RI - RJ) / dd, -1.0, 1.0))
     inner_ok = d > RI + RJ
-    bi = np.arccos(np.clip((RI + RJ) / np.where(d > 0, d, 1.0), -1.0, 1.0))
-    out = []
-    for typ, sgn in ((0, 1.0), (1, -1.0)):
-        # outer: the same normal at both ends; a pair of points needs only one segment
-        m = outer_ok & ~(both_pt & (sgn < 0))
-        th = phi[m] + sgn * bo[m]
-        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th, m))
-    for typ, sgn in ((2, 1.0), (3, -1.0)):
-        # inner: opposite normals; with a point-disk they coincide with the outer ones
-        m = inner_ok & ~any_pt
-        th = phi[m] + sgn * bi[m]
-        out.append((I[m], J[m], np.full(int(m.sum()), typ), th, th + math.pi, m))
-    dI = np.concatenate([o[0] for o in out])
-    dJ = np.concatenate([o[1] for o in out])
-    typ = np.concatenate([o[2] for o in out])
-    tI = np.mod(np.concatenate([o[3] for o in out]), _TWO_PI)
-    tJ = np.mod(np.concatenate([o[4] for o in out]), _TWO_PI)
+    bi = np.arccos(np.clip((RI + RJ) / dd, -1.0, 1.0))
+    # outer: the same normal at both ends, a pair of points needs only one segment; inner:
+    # opposite normals, with a point-disk they coincide with the outer ones
+    inner = inner_ok & ~any_pt
+    typ, col = np.nonzero(np.stack([outer_ok, outer_ok & ~both_pt, inner, inner]))
+    th = np.stack([phi + bo, phi - bo, phi + bi, phi - bi])[typ, col]
+    tJ = np.where(typ >= 2, th + math.pi, th)
+    out = (I[col], J[col], typ, np.mod(th, _TWO_PI), np.mod(tJ, _TWO_PI))
     if tag is not None:
-        return dI, dJ, typ, tI, tJ, np.concatenate([tag[o[5]] for o in out])
-    return dI, dJ, typ, tI, tJ
+        return out + (tag[col],)
+    return out
 
 
 def _bitangents(C, R, I, J):

@@ -8,7 +8,8 @@ tests, same arithmetic), but only the part A* needs:
   ``i`` (either way round; the free arcs are the complement of the disk's blocked runs) to the start
   of another tangent segment of ``i``, then along that segment to its other end;
 * the first time a node of disk ``i`` is expanded, the disk's *table* is built (:mod:`.tables`,
-  together with those of the disks about to be expanded): every candidate tangent segment with an
+  together with those of the disks about to be expanded, or in a small world without reach bounds
+  from the second one on with all the others): every candidate tangent segment with an
   end on ``i`` (bitangents to the other disks, the goal's tangents) with both tangent points free
   and not provably blocked; the short ones are collision-tested right away, the rest lazily;
 * expanding a node sorts its table by ``f = g + arc + segment + |end - goal|`` and tests segments for
@@ -45,6 +46,11 @@ _MIN_BATCH = 32
 TABLE_BATCH = 24
 #: ... among those whose pushed nodes have an ``f`` at most this much above the current one
 TABLE_SLACK = 0.5
+#: in worlds without reach bounds and with at most this many disks, the second table built is built
+#: together with every other one (a batch of these small tables costs about what two tables do) ...
+ALL_TABLES = 32
+#: ... and with at most this many, already the first one
+ALL_AT_ONCE = 8
 
 
 class _Lazy:
@@ -83,8 +89,11 @@ class _Lazy:
         fmin = self.fmin
         fmin.pop(disk, None)
         batch = [disk]
+        active = reach_active(self.prob)
+        if not active and (self.m <= ALL_AT_ONCE or (self.m <= ALL_TABLES and self.tables)):
+            batch += [d for d in range(self.m) if d != disk and d not in self.tables]
         # (worlds too sparse for reach bounds have large tables, few of which the search needs)
-        if TABLE_BATCH > 1 and fmin and reach_active(self.prob):
+        elif TABLE_BATCH > 1 and fmin and active:
             lim = f + TABLE_SLACK
             batch += [d for d, fd in heapq.nsmallest(TABLE_BATCH - 1, fmin.items(), key=itemgetter(1)) if fd <= lim]
             for d in batch:

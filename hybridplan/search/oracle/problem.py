@@ -11,6 +11,13 @@ from .blocked_arcs import ArcRuns
 from .geometry import _KEY, _DiskBuckets, _cross
 from .polygon_pass import PolygonPass
 
+#: with at most this many circles, and at most ``DENSE_PAIRS`` (query, circle) pairs, the point and
+#: segment tests take the circles listed in the cells of each query from one (queries, circles)
+#: mask (:meth:`.geometry._DiskBuckets.listed`) instead of gathering the cells' lists: the same
+#: pairs, the same arithmetic, far fewer numpy calls (larger batches are cheaper gathered)
+DENSE = 32
+DENSE_PAIRS = 8192
+
 # ------------------------------------------------------------------------------------------------
 # the problem, prepared
 # ------------------------------------------------------------------------------------------------
@@ -53,6 +60,7 @@ class _Problem:
         self.m = len(self.R)
         self.is_point = self.R <= self.eps
         self.R = np.where(self.is_point, 0.0, self.R)
+        self.has_points = bool(self.is_point.any())
         self.ncirc = len(circ)
         # grid over the circle disks only: polygons are tested exactly, separately
         Rc = self.R[: self.ncirc]
@@ -60,7 +68,10 @@ class _Problem:
         if self.ncirc:
             # about two disks per cell, and no cell much smaller than a disk: a sub-segment then
             # meets few cells, each listing few disks (measured best on random worlds)
-            h = max(0.7 * math.sqrt(w * hgt / self.ncirc), float(np.median(Rc)), 1e-9 * self.scale)
+            rs = np.sort(Rc).tolist()  # their median, as np.median computes it (at a sort's cost)
+            k = self.ncirc // 2
+            med = rs[k] if self.ncirc % 2 else (rs[k - 1] + rs[k]) / 2
+            h = max(0.7 * math.sqrt(w * hgt / self.ncirc), med, 1e-9 * self.scale)
         else:
             h = max(w, hgt)
         self.buckets = _DiskBuckets(self.bounds, self.C[: self.ncirc], Rc, h)
@@ -74,10 +85,15 @@ class _Problem:
         bad = (pts[:, 0] < x0 - e) | (pts[:, 0] > x1 + e) | (pts[:, 1] < y0 - e) | (pts[:, 1] > y1 + e)
         if self.ncirc and len(pts):
             ix, iy = self.buckets.cell_xy(pts)
-            own, disk = self.buckets.gather(ix * self.buckets.ny + iy, np.arange(len(pts)))
-            d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
-            hit = d < self.R[disk] - e
-            bad[own[hit]] = True
+            if self.ncirc <= DENSE and len(pts) * self.ncirc <= DENSE_PAIRS:
+                d = np.linalg.norm(pts[:, None, :] - self.C[None, : self.ncirc], axis=2)
+                hit = self.buckets.listed(ix, iy, ix, iy) & (d < self.R[: self.ncirc] - e)
+                bad |= hit.any(axis=1)
+            else:
+                own, disk = self.buckets.gather(ix * self.buckets.ny + iy, np.arange(len(pts)))
+                d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
+                hit = d < self.R[disk] - e
+                bad[own[hit]] = True
         if self.polys and len(pts):
             # every (point, polygon) pair in a grown box at once; the world's polygon table gives
             # each pair Polygon.signed_distance's value, bit for bit
@@ -119,6 +135,8 @@ class _Problem:
 
     def ends_valid(self, disk, theta):
         """Whether tangent points (disk, angle) are free: point-disks by position, others by angle."""
+        if not self.has_points:
+            return self.angle_valid(disk, theta)
         ok = np.empty(len(disk), dtype=bool)
         pt = self.is_point[disk]
         ok[pt] = self.point_ok[disk[pt]]
@@ -229,13 +247,24 @@ class _Problem:
     def _subsegments_hit(self, A, D, ns, seg_rows, disk_rows, owner, kk, alive):
         """Mark dead the segments ``owner`` whose sub-segment ``kk`` (of ``ns``) meets a grown circle."""
         g = self.buckets
-        corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
         nn = ns[owner]
         a, d = A[owner], D[owner]
         p0 = a + (kk / nn)[:, None] * d
         p1 = a + ((kk + 1) / nn)[:, None] * d
         ix0, iy0 = g.cell_xy(np.minimum(p0, p1))
         ix1, iy1 = g.cell_xy(np.maximum(p0, p1))
+        if self.ncirc <= DENSE and len(owner) * self.ncirc <= DENSE_PAIRS:
+            # the disks of the (up to 2 x 2) cells below, every pair tested at once
+            sel = g.listed(ix0, iy0, np.minimum(ix1, ix0 + 1), np.minimum(iy1, iy0 + 1))
+            sr = seg_rows[owner]
+            wx = disk_rows[:, 0] - sr[:, 0:1]
+            wy = disk_rows[:, 1] - sr[:, 1:2]
+            t = np.clip(wx * sr[:, 2:3] + wy * sr[:, 3:4], 0.0, sr[:, 4:5])
+            qx = wx - t * sr[:, 2:3]
+            qy = wy - t * sr[:, 3:4]
+            alive[owner[(sel & (qx * qx + qy * qy < disk_rows[:, 2])).any(axis=1)]] = False
+            return
+        corner = np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
         cx = ix0[:, None] + corner[:, 0]
         cy = iy0[:, None] + corner[:, 1]
         ok = (cx <= ix1[:, None]) & (cy <= iy1[:, None])

@@ -256,8 +256,13 @@ def start_table(lz):
     prob = lz.prob
     C, R, m, S, G = prob.C, prob.R, lz.m, lz.S, lz.G
     t = _Table()
-    T = reach_table(prob, S, 0.0)
-    if m:
+    # (without reach bounds every disk is a candidate and every row within reach)
+    T = reach_table(prob, S, 0.0) if reach_active(prob) else None
+    if m and T is None:
+        Qs, ds, ts = _point_tangents(S, C, R, np.arange(m))
+        ok = prob.ends_valid(ds, ts)
+        Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
+    elif m:
         from .reach import candidate_disks
 
         Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
@@ -281,7 +286,7 @@ def start_table(lz):
         "seg": seg,
         "own": np.full(n + 1, -1),
     }
-    rows = _prefilter(prob, rows, rows_reachable(prob, T, S, dep, arr))
+    rows = _prefilter(prob, rows, np.ones(n + 1, dtype=bool) if T is None else rows_reachable(prob, T, S, dep, arr))
     for name in _ROWS:
         setattr(t, name, rows[name])
     t.row_of = {}
