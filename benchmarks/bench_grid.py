@@ -9,8 +9,10 @@ of certified paths.
 
 ``--examples`` instead times the default method on the example maps (field, office, warehouse):
 the first plan in a fresh process (import, load, first plan; wall and CPU seconds, the median of
-``--repeats`` processes) and later plans on the loaded map (seeds 1, 2, 3; median), with the
-certified length of seed 0 and the stage times.
+``--repeats`` processes); the first plan on a new map in a warm process (the imports done by a plan
+on another map; the map read from its files and planned, so every per-map table is built again;
+the median of ``--repeats`` loads); and later plans on the loaded map (seeds 1, 2, 3; median), with
+the certified length of seed 0.
 
 Usage::
 
@@ -119,15 +121,32 @@ print(json.dumps({"first": w1 - w0, "first_cpu": c1 - c0, "later": later, "later
 """
 
 
+def _new_map_seconds(name: str, repeats: int) -> float:
+    """Median wall seconds of loading ``name`` from its files and planning it, in this (warm) process."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plan(load_example(name), seed=0)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
 def run_examples(repeats: int) -> str:
-    """Fresh-process first plans and warm later plans of ``hybrid`` on the example maps."""
-    lines = ["| map | first plan (s) | first plan CPU (s) | later plans (ms, median of seeds 1-3) | later CPU (ms) "
-             "| length seed 0 (m) | certified |", "|---|---|---|---|---|---|---|"]
-    for name in ("field", "office", "warehouse"):
+    """Fresh-process first plans, warm-process first plans on a new map and warm later plans of
+    ``hybrid`` on the example maps."""
+    lines = ["| map | first plan, fresh process (s) | its CPU (s) | first plan on a new map, warm process (s) "
+             "| later plans (ms, median of seeds 1-3) | later CPU (ms) | length seed 0 (m) | certified |",
+             "|---|---|---|---|---|---|---|---|"]
+    names = ("field", "office", "warehouse")
+    # the imports and the method's process-wide set-up, paid by a plan on another map
+    plan(load_example(names[-1]), seed=0)
+    for name in names:
         rows = [json.loads(subprocess.run([sys.executable, "-c", _FIRST, name], check=True, capture_output=True,
                                           text=True).stdout.splitlines()[-1]) for _ in range(repeats)]
         med = statistics.median
+        warm = _new_map_seconds(name, repeats)
         lines.append(f"| {name} | {med(r['first'] for r in rows):.3f} | {med(r['first_cpu'] for r in rows):.3f} | "
+                     f"{warm:.3f} | "
                      f"{1000 * med(med(r['later']) for r in rows):.0f} | {1000 * med(med(r['later_cpu']) for r in rows):.0f} | "
                      f"{rows[0]['length']:.6f} | {rows[0]['feasible']} |")
     return "\n".join(lines)

@@ -7,7 +7,8 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
    <= 20 obstacles (the built-ins and the small :func:`hybridplan.datasets.family_scenario`
    families), <= 60 (``hp.random_scenario(60, seed=k)``), 300 and 1000 circles with clearance
    (``dense-clearance``, ``dense-1000``) and the grid maps (``hybridplan/maps/*.json``: the first
-   plan on a map in a fresh process, and later plans on the loaded map); the default method runs
+   plan on a map in a fresh process, the first plan on a newly loaded map in the warm benchmark
+   process, and later plans on the loaded map); the default method runs
    its PSO only where it can change the plan (the "PSO ran" column counts the plans where it did),
    so the small worlds are also planned with ``global_search="always"`` (the seed method's order);
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
@@ -209,23 +210,28 @@ def grid_maps(args):
         proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
         wall = time.perf_counter() - t0
         if proc.returncode != 0:
-            rows.append([name, "error: " + (proc.stderr.strip().splitlines() or ["?"])[-1], "", "", ""])
+            rows.append([name, "error: " + (proc.stderr.strip().splitlines() or ["?"])[-1], "", "", "", ""])
             continue
         cold = json.loads(proc.stdout.strip().splitlines()[-1])
+        t1 = time.perf_counter()
         sc = hp.load_scenario(path)
-        hp.plan(sc, seed=0)  # the first plan on this map in this process
+        hp.plan(sc, seed=0)  # the first plan on this map in this (warm) process: every per-map table built
+        new_map = time.perf_counter() - t1
         seeds = iter(range(1, 1000))
         later = _repeat(lambda: hp.plan(sc, seed=next(seeds)), args.repeats, args.budget)
         later_t = _median([r.timings["total"] for r in later])
         rows.append([name, _vs(cold["load"] + cold["plan"], TARGET["grid first"]),
                      f"{_ms(cold['load'])} + {_ms(cold['plan'])}, process {_ms(wall)}",
+                     _vs(new_map, TARGET["grid first"]),
                      f"{_vs(later_t, TARGET['grid later'])} ({len(later)} runs)",
                      f"{sum(r.feasible for r in later)}/{len(later)}"])
     print("## Grid maps (`hybridplan/maps/*.json`), default method\n")
     print("First plan: a fresh process, `import hybridplan`, `load_scenario` and the first `plan` (lazy imports "
-          "included). Later: plans on the loaded map in a process that has planned on it (seeds 1, 2, ...).\n")
-    print(_table(["map", "first plan (load + plan)", "load + plan, process wall", "later plans (median)", "certified (later)"],
-                 rows))
+          "included). New map: `load_scenario` and the first `plan` of the map in this warm process (imports done, "
+          "every per-map table built again). Later: plans on the loaded map in a process that has planned on it "
+          "(seeds 1, 2, ...).\n")
+    print(_table(["map", "first plan (load + plan)", "load + plan, process wall", "new map, warm process",
+                  "later plans (median)", "certified (later)"], rows))
     print()
 
 
