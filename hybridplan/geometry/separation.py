@@ -128,10 +128,14 @@ def convex_obstacles(world, centre, scale: float, extra_pieces: tuple = ()) -> C
 
 def _closest_on_segments(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Closest points to ``p`` on segments ``[a, b]`` (broadcast, ``(..., 2)``)."""
-    ab = b - a
-    den = np.einsum("...i,...i->...", ab, ab)
-    t = np.einsum("...i,...i->...", p - a, ab) / np.where(den > 0, den, 1.0)
-    return a + np.clip(t, 0.0, 1.0)[..., None] * ab
+    # per coordinate: the same products and sums as the dot products of the 2-vectors, without
+    # einsum's overhead on a last axis of length 2 (about 3 times faster at these sizes)
+    ax, ay = a[..., 0], a[..., 1]
+    abx, aby = b[..., 0] - ax, b[..., 1] - ay
+    den = abx * abx + aby * aby
+    t = ((p[..., 0] - ax) * abx + (p[..., 1] - ay) * aby) / np.where(den > 0, den, 1.0)
+    np.clip(t, 0.0, 1.0, out=t)
+    return np.stack([ax + t * abx, ay + t * aby], axis=-1)
 
 
 @lru_cache(maxsize=16)
@@ -276,13 +280,15 @@ def _square_planes(sets, obs, s_idx, q_idx, clearance):
 
 
 def _support(kind: int, obs: ConvexObstacles, idx: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Support ``max_{y in O} n . y`` of obstacles ``idx`` of a class in directions ``n`` (..., 2)."""
+    """Support ``max_{y in O} n . y`` of obstacles ``idx`` of a class in directions ``n`` (..., 2)
+    (``idx`` broadcast against the leading axes of ``n``)."""
     if kind == 0:
         return np.einsum("...i,...i->...", n, obs.centers[idx]) + obs.radii[idx]
     if kind == 1:
         return np.einsum("...i,...vi->...v", n, obs.pieces[idx]).max(axis=-1)
     c, h = obs.square_centers[idx], obs.square_half[idx]
-    return np.einsum("...i,...i->...", n, c) + h[..., 0] * np.abs(n[..., 0]) + h[..., 1] * np.abs(n[..., 1])
+    nx, ny = n[..., 0], n[..., 1]
+    return (nx * c[..., 0] + ny * c[..., 1]) + h[..., 0] * np.abs(nx) + h[..., 1] * np.abs(ny)
 
 
 def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: int = 4, block: int = 2_000_000):
@@ -328,7 +334,8 @@ def _prune(set_index, normals, offsets, kinds, idx, obs, clearance, gap, few: in
             if not np.any(cols & valid):
                 continue
             gi, si = np.nonzero(cols & valid)
-            sup[gi, :, si] = _support(kind, obs, np.broadcast_to(ii[gi, si][:, None], (len(gi), K)), nn[gi])
+            # (each obstacle gathered once, broadcast against the set's K directions)
+            sup[gi, :, si] = _support(kind, obs, ii[gi, si][:, None], nn[gi])
         excluded = sup + clearance <= offsets[pos][:, :, None] + 1e-15
         alive = valid.copy()
         rows = np.arange(len(grp))
