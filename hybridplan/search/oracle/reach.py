@@ -33,6 +33,7 @@ reach: the far end of a segment of length ``L`` is at most ``sqrt(R_i^2 + L^2) +
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -62,7 +63,12 @@ def _trees(prob):
 
 def _bin_dirs():
     """Unit directions ``(cos, sin)`` of the bins' centres."""
-    psi = (np.arange(BINS) + 0.5) * (_TWO_PI / BINS)
+    return _dirs(BINS)
+
+
+@lru_cache(maxsize=4)
+def _dirs(bins):
+    psi = (np.arange(bins) + 0.5) * (_TWO_PI / bins)
     return np.cos(psi), np.sin(psi)
 
 
@@ -97,7 +103,6 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
     circ, _ = _trees(prob)
     m = margin(prob)
     dpsi = _TWO_PI / BINS
-    cs, sn = _bin_dirs()
     Tf = T.reshape(-1)
     sel = np.arange(nd)
     k_done = 0
@@ -150,7 +155,8 @@ def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
     (widened by a bin either way against rounding) are evaluated, with the conditions themselves,
     so the reaches are those of a test of every bin. With ``open_`` (``(tables, BINS, 2)``, the
     open bins) only the intervals that meet an open bin of their side are evaluated (the finite
-    bins then keep the bounds they have: any bound is valid).
+    bins then keep the bounds they have: any bound is valid). Both sides are handled in one pass
+    (arrays ``(2, circles)``: side 0 is ``s = +1``).
     """
     dpsi = _TWO_PI / BINS
     cs, sn = _bin_dirs()
@@ -159,54 +165,55 @@ def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
     D = np.hypot(dx[:, 0], dx[:, 1])
     slack = (0.5 * dpsi) * D
     rr = r - slack
-    ok = (ci != disks[tb]) & (r > 0) & (rr > 0) & (D > 0)
-    tb, dx, D, slack, rr = tb[ok], dx[ok], D[ok], slack[ok], rr[ok]
-    rad = radii[tb]
-    phi = np.arctan2(dx[:, 1], dx[:, 0])
+    # (rr > 0 implies r > 0: the slack is not negative)
+    ok = np.nonzero((rr > 0) & (D > 0) & (ci != disks[tb]))[0]
+    tb = tb[ok]
+    # the circles' values, one row each: dx, dy, slack, R of the table's disk, r - slack, D
+    P = np.stack([dx[ok, 0], dx[ok, 1], slack[ok], radii[tb], rr[ok], D[ok]])
+    dxx, dyy, sl, rad, rr, D = P
+    phi = np.arctan2(dyy, dxx)
     if open_ is not None:
+        # open bins of side 0, side 1 and either side, counted over three turns (an interval is one
+        # range of them)
+        o3 = np.moveaxis(open_, 2, 0)
+        o3 = np.concatenate([o3, (o3[0] | o3[1])[None]])
+        cum = np.zeros((3, len(open_), 3 * BINS + 1), dtype=np.int64)
+        np.cumsum(np.tile(o3, (1, 1, 3)), axis=2, out=cum[:, :, 1:])
         # first a cheap screen: the circle's whole cone (both sides, a bin wider either way)
         # meets an open bin of either side
-        any_open = open_.any(axis=2)
-        cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64), np.cumsum(np.tile(any_open, (1, 3)), axis=1)],
-                             axis=1)
         w = np.arcsin(np.minimum(1.0, (rad + rr) / D))
-        lo_b = np.clip(np.floor((phi - w) / dpsi).astype(np.int64) - 2 + BINS, 0, 3 * BINS)
-        hi_b = np.clip(np.floor((phi + w) / dpsi).astype(np.int64) + 3 + BINS, 0, 3 * BINS)
-        keep = cum[tb, hi_b] - cum[tb, lo_b] > 0
-        tb, dx, D, slack, rr, rad, phi = tb[keep], dx[keep], D[keep], slack[keep], rr[keep], rad[keep], phi[keep]
-    parts = []
-    for side, sgn in ((0, 1.0), (1, -1.0)):
-        lo = (rad - rr) / D if sgn > 0 else -(rad + rr) / D
-        hi = (rad + rr) / D if sgn > 0 else -(rad - rr) / D
-        q = np.nonzero((lo < 1.0) & (hi > -1.0))[0]
-        a0 = phi[q] + np.arcsin(np.clip(lo[q], -1.0, 1.0))
-        a1 = phi[q] + np.arcsin(np.clip(hi[q], -1.0, 1.0))
-        b0 = np.floor(a0 / dpsi - 0.5).astype(np.int64) - 1
-        b1 = np.ceil(a1 / dpsi - 0.5).astype(np.int64) + 1
-        cnt = np.minimum(b1 - b0 + 1, BINS)
-        if open_ is not None:
-            # open bins of this side counted over three turns: an interval is one range of them
-            cum = np.concatenate([np.zeros((len(open_), 1), dtype=np.int64),
-                                  np.cumsum(np.tile(open_[:, :, side], (1, 3)), axis=1)], axis=1)
-            t, lo_b = tb[q], np.clip(b0 + BINS, 0, 2 * BINS)
-            hit = cum[t, lo_b + cnt] - cum[t, lo_b] > 0
-            q, b0, cnt = q[hit], b0[hit], cnt[hit]
-        parts.append((q, b0, cnt, side, sgn))
-    q = np.concatenate([p[0] for p in parts])
-    b0 = np.concatenate([p[1] for p in parts])
-    cnt = np.concatenate([p[2] for p in parts])
-    side = np.concatenate([np.full(len(p[0]), p[3]) for p in parts])
-    sgn = np.concatenate([np.full(len(p[0]), p[4]) for p in parts])
+        lo_b = np.minimum(np.maximum(np.floor((phi - w) / dpsi).astype(np.int64) - 2 + BINS, 0), 3 * BINS)
+        hi_b = np.minimum(np.maximum(np.floor((phi + w) / dpsi).astype(np.int64) + 3 + BINS, 0), 3 * BINS)
+        keep = np.nonzero(cum[2, tb, hi_b] - cum[2, tb, lo_b] > 0)[0]
+        tb, P, phi = tb[keep], P[:, keep], phi[keep]
+        dxx, dyy, sl, rad, rr, D = P
+    # sin(psi - phi) in [lo, hi]: side 0 (s = +1) (R - rr, R + rr) / D, side 1 the negated ones
+    lo0 = (rad - rr) / D
+    hi0 = (rad + rr) / D
+    X = np.stack([lo0, hi0, -hi0, -lo0])
+    A = phi + np.arcsin(np.minimum(np.maximum(X, -1.0), 1.0))
+    b0 = np.floor(A[0::2] / dpsi - 0.5).astype(np.int64) - 1  # (2, circles)
+    b1 = np.ceil(A[1::2] / dpsi - 0.5).astype(np.int64) + 1
+    cnt = np.minimum(b1 - b0 + 1, BINS)
+    valid = (X[0::2] < 1.0) & (X[1::2] > -1.0)
+    if open_ is not None:
+        lo_b = np.minimum(np.maximum(b0 + BINS, 0), 2 * BINS)
+        sd = np.arange(2)[:, None]
+        valid &= cum[sd, tb, lo_b + cnt] - cum[sd, tb, lo_b] > 0
+    side, q = np.nonzero(valid)
+    b0, cnt = b0[side, q], cnt[side, q]
     # one element per (circle, side, bin) of the intervals
+    tot = int(cnt.sum())
     e = np.repeat(np.arange(len(q)), cnt)
-    b = (np.repeat(b0, cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)) % BINS
+    b = (np.arange(tot) + np.repeat(b0 - (np.cumsum(cnt) - cnt), cnt)) % BINS
     p = q[e]
-    dxx, dyy, sl = dx[p, 0], dx[p, 1], slack[p]
+    dxx, dyy, sl, rad, rr = dxx[p], dyy[p], sl[p], rad[p], rr[p]
+    sgn = np.where(side == 0, 1.0, -1.0)[e]
     c, s_ = cs[b], sn[b]
     tau = dxx * c + dyy * s_
     cr = dxx * s_ - dyy * c  # n_+ . dx, with n_+ = u(psi - pi / 2)
-    cover = (tau - sl >= m) & (np.abs(sgn[e] * cr - rad[p]) < rr[p])
-    flat = (tb[p] * BINS + b) * 2 + side[e]
+    cover = (tau - sl >= m) & (np.abs(sgn * cr - rad) < rr)
+    flat = (tb * (2 * BINS))[q][e] + 2 * b + side[e]
     np.minimum.at(Tf, flat[cover], (tau + sl)[cover])
 
 
@@ -229,8 +236,8 @@ def rows_reachable_of(prob, T, a, center, dep, arr):
     side = np.where(n[:, 0] * D[:, 1] - n[:, 1] * D[:, 0] >= 0.0, 0, 1)
     # the largest reach of the bin and its two neighbours: a direction computed from rounded points
     # may fall one bin off (only for segments near the margin in length, which are kept anyway)
-    Tw = np.maximum(np.maximum(T, np.roll(T, 1, axis=1)), np.roll(T, -1, axis=1))
-    return L < Tw[a, b, side] + margin(prob)
+    tw = np.maximum(np.maximum(T[a, b, side], T[a, b - 1, side]), T[a, (b + 1) % BINS, side])
+    return L < tw + margin(prob)
 
 
 def candidate_disks(prob, T, center, radius, disks):
@@ -262,38 +269,39 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
     keep = np.ones((nd, len(disks)), dtype=bool)
-    bounded = ~np.isinf(T).all(axis=(1, 2))
-    if bounded.any():
-        ab = np.nonzero(bounded)[0]
-        # window maxima of the reach (both sides) over three turns: lv[l][b] = max T[b : b + 2^l]
-        lv = [np.tile(np.maximum(T[ab, :, 0], T[ab, :, 1]), (1, 3))]
-        while (1 << len(lv)) <= BINS:
-            w = 1 << (len(lv) - 1)
-            nxt = lv[-1].copy()
-            np.maximum(nxt[:, :-w], lv[-1][:, w:], out=nxt[:, :-w])
-            lv.append(nxt)
-        lv = np.stack(lv)
-        dx = prob.C[disks][None] - centers[ab][:, None, :]  # (tables, disks, 2)
-        d = np.hypot(dx[..., 0], dx[..., 1])
-        Rs = radii[ab][:, None] + prob.R[disks][None]
+    ab = np.nonzero(~np.isinf(T).all(axis=(1, 2)))[0]
+    if len(ab):
+        Tm = np.maximum(T[ab, :, 0], T[ab, :, 1])  # the larger reach of the two sides, per bin
+        Cj = prob.C[disks]
+        dx = Cj[:, 0] - centers[ab, :1]  # (tables, disks)
+        dy = Cj[:, 1] - centers[ab, 1:]
+        d = np.hypot(dx, dy)
+        Rs = radii[ab][:, None] + prob.R[disks]
         # a table with no open bin reaches no disk beyond its largest finite reach (module docstring)
-        fin = np.isfinite(T[ab])
-        tf = np.where(fin, T[ab], 0.0).max(axis=(1, 2))
-        rho = np.where(fin.all(axis=(1, 2)), np.sqrt(radii[ab] ** 2 + tf * tf) + float(prob.R.max()) + 2 * m, np.inf)
+        tf = Tm.max(axis=1)
+        rho = np.where(np.isfinite(tf), np.sqrt(radii[ab] ** 2 + tf * tf) + float(prob.R.max()) + 2 * m, np.inf)
         beyond = d > rho[:, None]
         keep[ab] = ~beyond
         ai, ji = np.nonzero((d > Rs * (1 + 1e-9) + m) & ~beyond)  # the others overlap (or touch): kept
         df, Rf = d[ai, ji], Rs[ai, ji]
-        phi = np.arctan2(dx[ai, ji, 1], dx[ai, ji, 0])
+        phi = np.arctan2(dy[ai, ji], dx[ai, ji])
         al = np.arcsin(np.minimum(1.0, Rf / df)) + 1e-9
         dpsi = _TWO_PI / BINS
         lo = np.floor((phi - al) / dpsi).astype(np.int64) - 2 + BINS
         hi = np.floor((phi + al) / dpsi).astype(np.int64) + 2 + BINS
-        ln = hi - lo + 1
-        span = ln >= BINS
-        lo, hi = np.clip(lo, 0, 3 * BINS - 1), np.clip(hi, 0, 3 * BINS - 1)
+        span = hi - lo + 1 >= BINS
+        lo, hi = np.maximum(lo, 0), np.minimum(hi, 3 * BINS - 1)
         ln = np.maximum(hi - lo + 1, 1)
         lev = np.frexp(ln)[1] - 1  # floor(log2(ln))
+        # window maxima of the reach over three turns, only up to the widest level asked for:
+        # lv[l, t, b] = max Tm[t, b : b + 2^l]
+        top_lev = int(lev.max()) if len(lev) else 0
+        lv = np.empty((top_lev + 1, len(ab), 3 * BINS))
+        lv[0] = np.tile(Tm, (1, 3))
+        for k in range(1, top_lev + 1):
+            w = 1 << (k - 1)
+            lv[k, :, -w:] = lv[k - 1, :, -w:]
+            np.maximum(lv[k - 1, :, :-w], lv[k - 1, :, w:], out=lv[k, :, :-w])
         top = np.maximum(lv[lev, ai, lo], lv[lev, ai, hi - (1 << lev) + 1])
         lmin = np.sqrt(np.maximum(df * df - Rf * Rf, 0.0)) * (1 - 1e-9)
         keep[ab[ai], ji] = span | (lmin < top + 2 * m)

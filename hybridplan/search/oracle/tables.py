@@ -205,7 +205,9 @@ def build_tables(lz, disks):
         "a": np.concatenate([a, ga]),
     }
     if active:
-        reachable = rows_reachable_of(prob, T, rows["a"], Cd[rows["a"]], rows["dep"], rows["arr"])
+        # (the bitangent rows passed this test above, with the same points: only the goal's)
+        reachable = np.ones(len(rows["a"]), dtype=bool)
+        reachable[len(a):] = rows_reachable_of(prob, T, ga, Cd[ga], gq, Gs)
         if not reachable.all():
             rows = {k: v[reachable] for k, v in rows.items()}
     rows = _near_test(prob, rows, Cd, near)
