@@ -189,13 +189,14 @@ class _Lazy:
             if len(rows) == 0:
                 continue
             ng = g + cost[rows] + t.length[rows]
-            for r, gn, tg, td, hr in zip(rows.tolist(), ng.tolist(), t.tgt[rows].tolist(),
-                                         t.tgt_disk[rows].tolist(), t.h[rows].tolist()):
+            for r, gn, tg, td, hr, sw, tt in zip(rows.tolist(), ng.tolist(), t.tgt[rows].tolist(),
+                                                 t.tgt_disk[rows].tolist(), t.h[rows].tolist(),
+                                                 sweep[rows].tolist(), t.tgt_theta[rows].tolist()):
                 if gn < best.get(tg, math.inf):
                     best[tg] = gn
-                    parent[tg] = (node, t, r, float(sweep[r]))
+                    parent[tg] = (node, t, r, sw)
                     if tg not in info:
-                        info[tg] = (td, float(t.tgt_theta[r]))
+                        info[tg] = (td, tt)
                     fn = gn + hr
                     heapq.heappush(heap, (fn, seq, tg, gn))
                     seq += 1

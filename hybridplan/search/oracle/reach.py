@@ -129,20 +129,20 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
     if len(pos):
         prob.ensure_arcs(disks[pos])
     if len(pos) and len(prob.run_start):
-        base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None]
+        base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None, None]
         # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
-        # run has no valid row (bins that straddle angle 0 are left alone)
-        for side, shift in ((0, -0.5 * math.pi), (1, 0.5 * math.pi)):
-            ta = np.mod(np.arange(BINS) * dpsi + shift, _TWO_PI)
-            tb = ta + dpsi
-            ka, kb = base + ta, base + tb
-            j = np.searchsorted(prob.run_start, ka, side="right") - 1
-            jj = np.maximum(j, 0)
-            # (strictly: a run is open, its end angles are free)
-            inside = (j >= 0) & (prob.run_start[jj] < ka - 1e-9) & (prob.run_end[jj] > kb + 1e-9) & (tb <= _TWO_PI)
-            sub = T[pos, :, side]
-            sub[inside] = 0.0
-            T[pos, :, side] = sub
+        # run has no valid row (bins that straddle angle 0 are left alone). Both sides at once:
+        # ``(disks, BINS, 2)``, like ``T``
+        ta = np.mod(np.arange(BINS)[:, None] * dpsi + np.array([-0.5 * math.pi, 0.5 * math.pi]), _TWO_PI)
+        tb = ta + dpsi
+        ka, kb = base + ta, base + tb
+        j = np.searchsorted(prob.run_start, ka, side="right") - 1
+        jj = np.maximum(j, 0)
+        # (strictly: a run is open, its end angles are free)
+        inside = (j >= 0) & (prob.run_start[jj] < ka - 1e-9) & (prob.run_end[jj] > kb + 1e-9) & (tb <= _TWO_PI)
+        sub = T[pos]
+        sub[inside] = 0.0
+        T[pos] = sub
     return T
 
 
