@@ -187,38 +187,58 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
         raise ValueError(f"method: expected 'cubic' or 'linear', got {method!r}")
     p = np.asarray(points, dtype=float)
     shape = p.shape[:-1]
-    flat = p.reshape(-1, 2)
+    # the coordinates as contiguous rows (reductions and arithmetic along strided rows are many
+    # times slower); no copy when the points are a (2, ...) array moved to the last axis, as the
+    # swarm's cost passes them
+    q = np.ascontiguousarray(p.reshape(-1, 2).T)
     xs, ys, values = field(grid, bounds)
-    x, y = flat[:, 0], flat[:, 1]
-    within = (x >= xs[0]) & (x <= xs[-1]) & (y >= ys[0]) & (y <= ys[-1])
-    all_in = bool(within.all())
-    xi, yi = (x, y) if all_in else (x[within], y[within])
-    if method == "cubic":
-        val = _spline(grid, bounds).ev(xi, yi)
+    (lx, ly), (hx, hy) = q.min(axis=1, initial=np.inf).tolist(), q.max(axis=1, initial=-np.inf).tolist()
+    # the extremes decide the common case: every point inside (a NaN fails the test, as the mask's)
+    all_in = lx >= xs[0] and hx <= xs[-1] and ly >= ys[0] and hy <= ys[-1]
+    if all_in:
+        qi = q
     else:
-        res = grid.resolution
-        fx = (xi - xs[0]) / res
-        fy = (yi - ys[0]) / res
-        ix = np.clip(np.floor(fx).astype(np.int64), 0, len(xs) - 2)
-        iy = np.clip(np.floor(fy).astype(np.int64), 0, len(ys) - 2)
-        tx = fx - ix
-        ty = fy - iy
-        # flat gathers (values is C-contiguous, (nx_f, ny_f)): the same four samples, faster
-        flat_v = values.reshape(-1)
-        nyf = values.shape[1]
-        k = ix * nyf + iy
-        v00 = flat_v.take(k)
-        v10 = flat_v.take(k + nyf)
-        v01 = flat_v.take(k + 1)
-        v11 = flat_v.take(k + nyf + 1)
-        val = (v00 * (1 - tx) + v10 * tx) * (1 - ty) + (v01 * (1 - tx) + v11 * tx) * ty
+        x, y = q
+        within = (x >= xs[0]) & (x <= xs[-1]) & (y >= ys[0]) & (y <= ys[-1])
+        qi = q.compress(within, axis=1)
+    if method == "cubic":
+        val = _spline(grid, bounds).ev(qi[0], qi[1])
+    else:
+        val = _bilinear(xs, ys, values, grid.resolution, qi)
     if all_in:
         return np.asarray(val, dtype=float).reshape(shape)
-    out = np.empty(len(flat))
+    out = np.empty(q.shape[1])
     out[within] = val
     if (~within).any():
-        out[~within] = grid.signed_distance(flat[~within])
+        out[~within] = grid.signed_distance(p.reshape(-1, 2)[~within])
     return out.reshape(shape)
+
+
+def _bilinear(xs: np.ndarray, ys: np.ndarray, values: np.ndarray, res: float, q: np.ndarray) -> np.ndarray:
+    """Bilinear interpolation of the field ``(xs, ys, values)`` at points ``q`` ``(2, n)`` inside it.
+
+    Per point the plain formula ``(v00 (1 - tx) + v10 tx) (1 - ty) + (v01 (1 - tx) + v11 tx) ty``
+    with the same operations (so the same bits), done on stacked arrays: both coordinates at once,
+    the four corners by one gather, the weights ``[1 - t, t]`` of both axes in one array.
+    """
+    f = q - np.array([[xs[0]], [ys[0]]])
+    f /= res
+    # the cell: truncation is floor as f >= 0 inside the field; the last sample row and column
+    # belong to the cell before them
+    i = f.astype(np.int64)
+    np.minimum(i, np.array([[len(xs) - 2], [len(ys) - 2]]), out=i)
+    w = np.empty((2, 2, f.shape[1]))                  # w[0] = 1 - t, w[1] = t; t = [tx, ty]
+    np.subtract(f, i, out=w[1])
+    np.subtract(1.0, w[1], out=w[0])
+    nyf = values.shape[1]
+    k = i[0] * nyf
+    k += i[1]
+    # corners v[a, b] = values[ix + a, iy + b] (values is C-contiguous, (nx_f, ny_f)): one flat gather
+    v = values.reshape(-1).take(k + np.array([[[0], [1]], [[nyf], [nyf + 1]]]))
+    v *= w[:, 0, None]                                  # v[a] times (1 - tx, tx)[a]
+    rows = v[0] + v[1]                                  # (v00 (1 - tx) + v10 tx, v01 (1 - tx) + v11 tx)
+    rows *= w[:, 1]                                     # times (1 - ty, ty)
+    return rows[0] + rows[1]
 
 
 # ------------------------------------------------------------------------------------------------

@@ -150,15 +150,18 @@ class SeedCost:
         d2 = d[0] + d[1]
         length = np.sqrt(d2, out=d2).sum(axis=1)
         if self.n_obstacles:
-            p = xy - self.centre
-            total = self._circles(p, balls)
+            total = self._circles(xy, balls)
             if self.n_polygons:
                 total = total + self._polygons(xy, balls)
             if self.grids:
-                pts = np.stack([xy[0], xy[1]], axis=-1)
+                # the points as a view (batch, n_samples, 2) whose coordinate rows are contiguous
+                pts = xy.transpose(1, 2, 0)
                 for grid in self.grids:
                     sd = grid.smooth_distance(pts, self.bounds, method="linear")
-                    pen = np.maximum(0.0, (self.clearance - sd) / (grid.depth + self.clearance))
+                    # max(0, (clearance - sd) / (depth + clearance)) in place
+                    pen = np.subtract(self.clearance, sd, out=sd)
+                    pen /= grid.depth + self.clearance
+                    np.maximum(pen, 0.0, out=pen)
                     total = total + pen.sum(axis=-1)
             violation = total / (m * self.n_obstacles)
         else:
@@ -183,15 +186,16 @@ class SeedCost:
         rho += 1e-12 * self.size
         return mid, rho
 
-    def _circles(self, p: np.ndarray, balls) -> np.ndarray:
+    def _circles(self, xy: np.ndarray, balls) -> np.ndarray:
         """Sum over samples and circles of ``max(0, 1 - d / (r + clearance))``, shape ``(batch,)``.
 
-        ``p`` are the samples about the world's centre. Terms are added circle by circle, samples in
-        order, as the plain formula would.
+        Distances are measured about the world's centre. Terms are added circle by circle, samples
+        in order, as the plain formula would.
         """
-        n_batch, m = p.shape[1:]
+        n_batch, m = xy.shape[1:]
         if not self.n_circles:
             return np.zeros(n_batch)
+        p = xy - self.centre
         if self.full_circles:
             flat = p.reshape(2, -1)
             g = self.screen_matrix @ flat                      # (n_circles, n_points)
