@@ -138,7 +138,11 @@ def pso(
     v = np.zeros((n, dim))
     f = np.asarray(fun(x), dtype=float)
     nfev = n
-    pbest_x, pbest_f = x.copy(), f.copy()
+    # attractors[0] holds the personal bests, attractors[1] each particle's social attractor (the
+    # global best, or its sub-swarm's best), so one subtraction gives both pulls' gaps
+    attractors = np.empty((2, n, dim))
+    pbest_x, pbest_f = attractors[0], f.copy()
+    pbest_x[...] = x
     g = int(np.argmin(pbest_f))
     gbest_x, gbest_f = pbest_x[g].copy(), float(pbest_f[g])
     history: list[float] = []
@@ -148,7 +152,6 @@ def pso(
     groups = _regroup(rng, n, options.dms_swarm_size) if dms else None
 
     w = options.inertia
-    c1, c2 = options.c1, options.c2
     stall = 0
     reason = "max_iter"
     it = 0
@@ -156,49 +159,52 @@ def pso(
     # v = w v + c1 r1 (pbest - x) + c2 r2 (social - x) does, in the same order, so results are
     # bit-identical to it
     r = np.empty((2, n, dim))
-    pull = np.empty((n, dim))
-    gap = np.empty((n, dim))
+    gap = np.empty((2, n, dim))
+    clipped = np.empty((n, dim))
     outside = np.empty((n, dim), dtype=bool)
-    above = np.empty((n, dim), dtype=bool)
+    # the constant operands at full size: a broadcast row costs more than the operation on it
+    coef = np.empty((2, n, dim))
+    coef[0], coef[1] = options.c1, options.c2
+    lower, upper, vmax = (np.tile(b, (n, 1)) for b in (lower, upper, vmax))
     neg_vmax = -vmax
+    social_stale = True        # attractors[1] does not hold the global best
     for it in range(1, options.max_iter + 1):
         if dms and it <= global_from:
             if (it - 1) % options.dms_regroup_period == 0 and it > 1:
                 groups = _regroup(rng, n, options.dms_swarm_size)
-            social = _group_best(pbest_x, pbest_f, groups)
-        else:
-            social = gbest_x
+            attractors[1] = _group_best(pbest_x, pbest_f, groups)
+        elif social_stale:
+            attractors[1] = gbest_x
+            social_stale = False
         # one draw of both random matrices: the same numbers as two draws of (n, dim)
         rng.random(out=r)
         v *= w
-        np.multiply(c1, r[0], out=pull)
-        np.subtract(pbest_x, x, out=gap)
-        pull *= gap
-        v += pull
-        np.multiply(c2, r[1], out=pull)
-        np.subtract(social, x, out=gap)
-        pull *= gap
-        v += pull
+        r *= coef
+        np.subtract(attractors, x, out=gap)
+        r *= gap
+        v += r[0]
+        v += r[1]
         # np.clip's dispatch costs more than the clipping on these sizes: max then min is the same
         np.maximum(v, neg_vmax, out=v)
         np.minimum(v, vmax, out=v)
         x += v
-        np.less(x, lower, out=outside)
-        np.greater(x, upper, out=above)
-        outside |= above
+        np.maximum(x, lower, out=clipped)
+        np.minimum(clipped, upper, out=clipped)
+        # a coordinate moved back onto the box is one that left it (x < lower or x > upper)
+        np.not_equal(clipped, x, out=outside)
         np.negative(v, out=v, where=outside)
-        np.maximum(x, lower, out=x)
-        np.minimum(x, upper, out=x)
+        x, clipped = clipped, x
 
         f = np.asarray(fun(x), dtype=float)
         nfev += n
         better = f < pbest_f
         np.copyto(pbest_x, x, where=better[:, None])
         np.copyto(pbest_f, f, where=better)
-        g = int(np.argmin(pbest_f))
+        g = int(pbest_f.argmin())
         if pbest_f[g] < gbest_f:
             stall = 0 if pbest_f[g] < gbest_f - 1e-12 * max(1.0, abs(gbest_f)) else stall + 1
             gbest_x, gbest_f = pbest_x[g].copy(), float(pbest_f[g])
+            social_stale = True
         else:
             stall += 1
         history.append(gbest_f)
