@@ -203,10 +203,13 @@ class SeedCost:
             g += (q[0] + q[1]).reshape(-1)
             # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
             rows, cols = np.divmod(np.flatnonzero(g < self.screen_limit), g.shape[1])
-            e = flat[:, cols] - self.cc[:, rows]
+            # take, not fancy indexing: several times faster on these sizes
+            e = flat.take(cols, axis=1)
+            e -= self.cc.take(rows, axis=1)
             e *= e
             d = np.sqrt(e[0] + e[1])
             parts = cols // m
+            grown = self.grown.take(rows)
         else:
             mid, rho = balls
             c = self.chunk
@@ -223,12 +226,12 @@ class SeedCost:
                 rows, chunks = np.divmod(np.flatnonzero(g2 < reach), len(rho))
             # the chunks' samples as rows (one gather of contiguous rows)
             e = np.take(p.reshape(2, -1, c), chunks, axis=1)
-            e -= self.cc[:, rows, None]
+            e -= self.cc.take(rows, axis=1)[:, :, None]
             e *= e
             d = np.sqrt(e[0] + e[1])
-            rows = rows[:, None]
             parts = np.repeat(chunks // (m // c), c)
-        d /= self.grown[rows]
+            grown = self.grown.take(rows)[:, None]
+        d /= grown
         pen = np.subtract(1.0, d, out=d)
         np.maximum(pen, 0.0, out=pen)
         # terms enter each path's sum one by one: circle by circle, samples in order
