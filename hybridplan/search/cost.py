@@ -128,7 +128,7 @@ class SeedCost:
         self.cc = np.ascontiguousarray((c[:, :2] - self.centre.reshape(2)).T)      # (2, n_circles)
         self.grown = c[:, 2] + self.clearance
         # |p - c|^2 < R^2  <=>  |p|^2 - 2 c.p < R^2 - |c|^2 (with a slack for rounding)
-        self.screen_matrix = -2.0 * self.cc.T                                  # (n_circles, 2)
+        self.screen_matrix = np.hstack([-2.0 * self.cc.T, np.ones((self.n_circles, 1))])  # (n_circles, 3)
         self.screen_limit = (self.grown * self.grown + self.slack - (self.cc[0] ** 2 + self.cc[1] ** 2))[:, None]
         self.full_circles = self.n_circles <= self.FULL_CIRCLES
         self.grids = world.grids
@@ -144,11 +144,17 @@ class SeedCost:
 
     def _terms(self, xy: np.ndarray, balls) -> CostTerms:
         n_batch, m = xy.shape[1:]
+        # the steps of all paths as one run along the flat samples (a run per path is several times
+        # slower); the steps from a path's last sample to the next path's first are left out of the
+        # sums, which add each path's steps as a contiguous (batch, n_samples - 1) array's would
+        flat = xy.reshape(2, -1)
+        d = np.empty(flat.shape)
+        np.subtract(flat[:, 1:], flat[:, :-1], out=d[:, :-1])
+        d[:, -1:] = 0.0
         # sqrt(dx^2 + dy^2) in place: np.hypot is several times slower on these sizes
-        d = xy[:, :, 1:] - xy[:, :, :-1]
         d *= d
         d2 = d[0] + d[1]
-        length = np.sqrt(d2, out=d2).sum(axis=1)
+        length = np.sqrt(d2, out=d2).reshape(n_batch, m)[:, :-1].sum(axis=1)
         if self.n_obstacles:
             total = self._circles(xy, balls)
             if self.n_polygons:
@@ -195,12 +201,14 @@ class SeedCost:
         n_batch, m = xy.shape[1:]
         if not self.n_circles:
             return np.zeros(n_batch)
-        p = xy - self.centre
         if self.full_circles:
-            flat = p.reshape(2, -1)
-            g = self.screen_matrix @ flat                      # (n_circles, n_points)
-            q = p * p
-            g += (q[0] + q[1]).reshape(-1)
+            # rows px, py and |p|^2 of the samples about the centre: the screen is one product
+            rows3 = np.empty((3, n_batch * m))
+            flat = rows3[:2]
+            np.subtract(xy.reshape(2, -1), self.centre[:, 0], out=flat)
+            q = flat * flat
+            np.add(q[0], q[1], out=rows3[2])
+            g = self.screen_matrix @ rows3                      # (n_circles, n_points)
             # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
             rows, cols = np.divmod(np.flatnonzero(g < self.screen_limit), g.shape[1])
             # take, not fancy indexing: several times faster on these sizes
@@ -225,7 +233,7 @@ class SeedCost:
                 reach += self.slack
                 rows, chunks = np.divmod(np.flatnonzero(g2 < reach), len(rho))
             # the chunks' samples as rows (one gather of contiguous rows)
-            e = np.take(p.reshape(2, -1, c), chunks, axis=1)
+            e = np.take((xy - self.centre).reshape(2, -1, c), chunks, axis=1)
             e -= self.cc.take(rows, axis=1)[:, :, None]
             e *= e
             d = np.sqrt(e[0] + e[1])
@@ -355,6 +363,7 @@ class SwarmCost(SeedCost):
         # swarm's samples come out of one (stacked) matrix product
         self.free_t = np.ascontiguousarray(s[:, 1:-1].T)
         self.base = (np.outer(s[:, 0], start) + np.outer(s[:, -1], goal)).T[:, None, :].copy()
+        self._bases: dict[int, np.ndarray] = {}
         c = self.chunk
         rows = s.reshape(-1, c, s.shape[1])                 # (n_chunks, chunk, n_points)
         frac = np.linspace(0.0, 1.0, c)[None, :, None] if c > 1 else np.zeros((1, 1, 1))
@@ -368,7 +377,12 @@ class SwarmCost(SeedCost):
     def samples(self, x: np.ndarray) -> np.ndarray:
         """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``."""
         xy = x.reshape(len(x), self.n_free, 2).transpose(2, 0, 1) @ self.free_t
-        xy += self.base
+        # the offset at the swarm's full size (one per batch size): adding a broadcast row per
+        # particle costs several times more
+        base = self._bases.get(len(x))
+        if base is None:
+            base = self._bases[len(x)] = np.repeat(self.base, len(x), axis=1)
+        xy += base
         return xy
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
