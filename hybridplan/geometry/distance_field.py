@@ -195,16 +195,21 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
     (lx, ly), (hx, hy) = q.min(axis=1, initial=np.inf).tolist(), q.max(axis=1, initial=-np.inf).tolist()
     # the extremes decide the common case: every point inside (a NaN fails the test, as the mask's)
     all_in = lx >= xs[0] and hx <= xs[-1] and ly >= ys[0] and hy <= ys[-1]
+    res = grid.resolution
     if all_in:
         qi = q
+        # the cell index grows with the point (the same rounded operations as _bilinear's): below
+        # the last sample row and column at the extremes, none needs clipping
+        clip = (hx - xs[0]) / res >= len(xs) - 1 or (hy - ys[0]) / res >= len(ys) - 1
     else:
         x, y = q
         within = (x >= xs[0]) & (x <= xs[-1]) & (y >= ys[0]) & (y <= ys[-1])
         qi = q.compress(within, axis=1)
+        clip = True
     if method == "cubic":
         val = _spline(grid, bounds).ev(qi[0], qi[1])
     else:
-        val = _bilinear(xs, ys, values, grid.resolution, qi)
+        val = _bilinear(xs, ys, values, res, qi, clip)
     if all_in:
         return np.asarray(val, dtype=float).reshape(shape)
     out = np.empty(q.shape[1])
@@ -214,19 +219,22 @@ def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[
     return out.reshape(shape)
 
 
-def _bilinear(xs: np.ndarray, ys: np.ndarray, values: np.ndarray, res: float, q: np.ndarray) -> np.ndarray:
+def _bilinear(xs: np.ndarray, ys: np.ndarray, values: np.ndarray, res: float, q: np.ndarray,
+              clip: bool = True) -> np.ndarray:
     """Bilinear interpolation of the field ``(xs, ys, values)`` at points ``q`` ``(2, n)`` inside it.
 
     Per point the plain formula ``(v00 (1 - tx) + v10 tx) (1 - ty) + (v01 (1 - tx) + v11 tx) ty``
     with the same operations (so the same bits), done on stacked arrays: both coordinates at once,
     the four corners by one gather, the weights ``[1 - t, t]`` of both axes in one array.
+    ``clip=False`` when no point lies on the last sample row or column.
     """
     f = q - np.array([[xs[0]], [ys[0]]])
     f /= res
     # the cell: truncation is floor as f >= 0 inside the field; the last sample row and column
     # belong to the cell before them
     i = f.astype(np.int64)
-    np.minimum(i, np.array([[len(xs) - 2], [len(ys) - 2]]), out=i)
+    if clip:
+        np.minimum(i, np.array([[len(xs) - 2], [len(ys) - 2]]), out=i)
     w = np.empty((2, 2, f.shape[1]))                  # w[0] = 1 - t, w[1] = t; t = [tx, ty]
     np.subtract(f, i, out=w[1])
     np.subtract(1.0, w[1], out=w[0])

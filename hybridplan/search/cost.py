@@ -127,6 +127,7 @@ class SeedCost:
         self.n_circles = len(c)
         self.cc = np.ascontiguousarray((c[:, :2] - self.centre.reshape(2)).T)      # (2, n_circles)
         self.grown = c[:, 2] + self.clearance
+        self.circle_table = np.vstack([self.cc, self.grown])                     # (3, n_circles)
         # |p - c|^2 < R^2  <=>  |p|^2 - 2 c.p < R^2 - |c|^2 (with a slack for rounding)
         self.screen_matrix = np.hstack([-2.0 * self.cc.T, np.ones((self.n_circles, 1))])  # (n_circles, 3)
         self.screen_limit = (self.grown * self.grown + self.slack - (self.cc[0] ** 2 + self.cc[1] ** 2))[:, None]
@@ -213,11 +214,12 @@ class SeedCost:
             rows, cols = np.divmod(np.flatnonzero(g < self.screen_limit), g.shape[1])
             # take, not fancy indexing: several times faster on these sizes
             e = flat.take(cols, axis=1)
-            e -= self.cc.take(rows, axis=1)
+            circle = self.circle_table.take(rows, axis=1)
+            e -= circle[:2]
             e *= e
             d = np.sqrt(e[0] + e[1])
             parts = cols // m
-            grown = self.grown.take(rows)
+            grown = circle[2]
         else:
             mid, rho = balls
             c = self.chunk
@@ -234,11 +236,12 @@ class SeedCost:
                 rows, chunks = np.divmod(np.flatnonzero(g2 < reach), len(rho))
             # the chunks' samples as rows (one gather of contiguous rows)
             e = np.take((xy - self.centre).reshape(2, -1, c), chunks, axis=1)
-            e -= self.cc.take(rows, axis=1)[:, :, None]
+            circle = self.circle_table.take(rows, axis=1)[:, :, None]
+            e -= circle[:2]
             e *= e
             d = np.sqrt(e[0] + e[1])
             parts = np.repeat(chunks // (m // c), c)
-            grown = self.grown.take(rows)[:, None]
+            grown = circle[2]
         d /= grown
         pen = np.subtract(1.0, d, out=d)
         np.maximum(pen, 0.0, out=pen)
