@@ -403,8 +403,9 @@ class SwarmCost(SeedCost):
         d *= d
         rho = np.sqrt(d[0] + d[1])
         rho *= 0.5 * (1.0 + 1e-9)
-        # largest per-axis distance of a control point from the box's centre
-        reach = np.abs(x.reshape(-1, 2) - self.box_centre).max(axis=0)
+        # largest per-axis distance of a control point from the box's centre (on contiguous
+        # coordinate rows: a reduction down the short columns is several times slower)
+        reach = np.abs(np.ascontiguousarray(x.reshape(-1, 2).T) - self.box_centre[:, None]).max(axis=1)
         r = float(np.hypot(*np.maximum(reach, self.ends_reach)))
         rho += self.spread * r + 1e-9 * self.size
         return self._terms(xy, (mid.reshape(2, -1), rho.reshape(-1))).cost
