@@ -204,12 +204,12 @@ class SeedCost:
             return np.zeros(n_batch)
         if self.full_circles:
             # rows px, py and |p|^2 of the samples about the centre: the screen is one product
-            rows3 = np.empty((3, n_batch * m))
-            flat = rows3[:2]
+            pq = np.empty((3, n_batch * m))
+            flat = pq[:2]
             np.subtract(xy.reshape(2, -1), self.centre[:, 0], out=flat)
             q = flat * flat
-            np.add(q[0], q[1], out=rows3[2])
-            g = self.screen_matrix @ rows3                      # (n_circles, n_points)
+            np.add(q[0], q[1], out=pq[2])
+            g = self.screen_matrix @ pq                         # (n_circles, n_points)
             # flatnonzero + divmod: np.nonzero on a 2-D mask is several times slower
             rows, cols = np.divmod(np.flatnonzero(g < self.screen_limit), g.shape[1])
             # take, not fancy indexing: several times faster on these sizes
