@@ -20,17 +20,37 @@ from __future__ import annotations
 
 import math
 from itertools import chain
-from typing import TYPE_CHECKING, Sequence
+from typing import Any, Protocol, Sequence
 
 import numpy as np
 
 from .squares import point_square_distance, segment_square_distance
 
-if TYPE_CHECKING:
-    from .occupancy import OccupancyGrid
 
-# ``OccupancyGrid`` in the annotations is hybridplan.geometry.occupancy.OccupancyGrid (not
-# imported: that module imports this one)
+class OccupancyGridLike(Protocol):
+    """What the functions here read of a :class:`hybridplan.geometry.occupancy.OccupancyGrid` (that
+    module builds on this one, so the annotations name this protocol, not the class, and the layers
+    import one way): its cells and frame, its exact distances, and the per-grid caches it keeps for them."""
+
+    occupied: np.ndarray
+    resolution: float
+    origin: tuple[float, float]
+    shape: tuple[int, int]
+    extent: tuple[float, float, float, float]
+    n_occupied: int
+    depth: float
+    _field_cache: dict
+    _inner_edt: tuple[np.ndarray, np.ndarray]
+    _outer_edt: np.ndarray
+    _occ_boundary: np.ndarray
+    _occ_tree: Any
+
+    def cell_centers(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray: ...
+
+    def signed_distance(self, points: np.ndarray) -> np.ndarray: ...
+
+    def segment_distance(self, a: np.ndarray, b: np.ndarray, **kwargs) -> np.ndarray: ...
+
 
 __all__ = ["SMOOTH_CENTRE_ERROR", "SMOOTH_LINEAR_ERROR", "SMOOTH_CUBIC_ERROR", "field", "field_window",
            "smooth_distance", "inner_transform", "outer_transform", "depth", "distance_bounds", "segment_pieces",
@@ -53,7 +73,7 @@ def _key(bounds) -> tuple[float, ...] | None:
     return None if bounds is None else tuple(float(v) for v in bounds)
 
 
-def field_window(grid: "OccupancyGrid", bounds) -> tuple[int, int, int, int]:
+def field_window(grid: OccupancyGridLike, bounds) -> tuple[int, int, int, int]:
     """Cell-index window ``[c0, c1) x [r0, r1)`` of the field (see :func:`field`)."""
     ny, nx = grid.shape
     margin = 4
@@ -72,7 +92,7 @@ def field_window(grid: "OccupancyGrid", bounds) -> tuple[int, int, int, int]:
     return c0, c1, r0, r1
 
 
-def field(grid: "OccupancyGrid", bounds: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def field(grid: OccupancyGridLike, bounds: Sequence[float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The sampled signed distance field of ``grid`` for optimisers: ``(xs, ys, values)`` (cached).
 
     Parameters
@@ -149,7 +169,7 @@ def field(grid: "OccupancyGrid", bounds: Sequence[float] | None = None) -> tuple
     return out
 
 
-def _spline(grid: "OccupancyGrid", bounds):
+def _spline(grid: OccupancyGridLike, bounds):
     """The interpolating bicubic spline of :func:`field` (cached)."""
     key = _key(bounds)
     cache = grid._field_cache
@@ -163,7 +183,7 @@ def _spline(grid: "OccupancyGrid", bounds):
     return s
 
 
-def smooth_distance(grid: "OccupancyGrid", points: np.ndarray, bounds: Sequence[float] | None = None, *,
+def smooth_distance(grid: OccupancyGridLike, points: np.ndarray, bounds: Sequence[float] | None = None, *,
                     method: str = "cubic") -> np.ndarray:
     """Interpolated signed distance of ``grid`` at ``points`` ``(..., 2)``, shape ``(...)``, metres.
 
@@ -253,7 +273,7 @@ def _bilinear(xs: np.ndarray, ys: np.ndarray, values: np.ndarray, res: float, q:
 # transforms of the padded grid, depth and bounds (the exact distances' helpers)
 
 
-def inner_transform(grid: "OccupancyGrid") -> tuple[np.ndarray, np.ndarray]:
+def inner_transform(grid: OccupancyGridLike) -> tuple[np.ndarray, np.ndarray]:
     """The distance transform of the grid padded with one free ring: ``(D, nearest)``.
 
     ``D[i, j]`` (cells) is the distance from the centre of padded cell ``(i, j)`` to the nearest
@@ -271,7 +291,7 @@ def inner_transform(grid: "OccupancyGrid") -> tuple[np.ndarray, np.ndarray]:
     return d, nearest
 
 
-def outer_transform(grid: "OccupancyGrid") -> np.ndarray:
+def outer_transform(grid: OccupancyGridLike) -> np.ndarray:
     """``D[i, j]`` (cells): distance from the centre of padded cell ``(i, j)`` to the nearest occupied
     cell centre (0 for occupied cells; ``inf`` everywhere without any). Use ``grid._outer_edt``."""
     cached = grid._field_cache.get("outer")
@@ -288,7 +308,7 @@ def outer_transform(grid: "OccupancyGrid") -> np.ndarray:
     return d
 
 
-def distance_bounds(grid: "OccupancyGrid", points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def distance_bounds(grid: OccupancyGridLike, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Proved bounds ``lo <= signed_distance <= hi`` at ``points`` ``(k, 2)``, each ``(k,)``, metres.
 
     A point ``p`` in free padded cell ``q`` (centre ``c``, outer transform ``D`` in metres): the
@@ -333,7 +353,7 @@ def distance_bounds(grid: "OccupancyGrid", points: np.ndarray) -> tuple[np.ndarr
     return lo - eps, np.where(hi > 0.0, hi + eps, hi)
 
 
-def depth(grid: "OccupancyGrid") -> float:
+def depth(grid: OccupancyGridLike) -> float:
     """``grid.depth``: the largest inner distance over the half-cell lattice of the deepest cells.
 
     The lattice points are measured exactly in order of a cheap upper bound (the distance to the
@@ -380,7 +400,7 @@ def depth(grid: "OccupancyGrid") -> float:
     return float(max(h, best))
 
 
-def segment_pieces(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray):
+def segment_pieces(grid: OccupancyGridLike, a: np.ndarray, b: np.ndarray):
     """Segments ``[a, b]`` ``(n, 2)`` cut into pieces of at most 4 cells that tile them exactly.
 
     Returns ``(pa, pb, pm, seg_of, first, last)``: the pieces' ends and midpoints ``(P, 2)``, the
@@ -402,7 +422,7 @@ def segment_pieces(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray):
     return pa, pb, 0.5 * (pa + pb), seg_of, first, last
 
 
-def segments_clear(grid: "OccupancyGrid", a: np.ndarray, b: np.ndarray, need) -> np.ndarray:
+def segments_clear(grid: OccupancyGridLike, a: np.ndarray, b: np.ndarray, need) -> np.ndarray:
     """Whether ``grid.segment_distance(a, b) >= need`` for segments ``(n, 2)`` (``need`` broadcast), ``(n,)``.
 
     The same answer as measuring them. The segments are cut into the pieces of
