@@ -38,6 +38,7 @@ on the bounds must not fail by a rounding error.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -160,39 +161,49 @@ def certify_curve(
     max_depth : int
         Bisection depth limit per interval.
     """
-    # the Lipschitz proof's grid and first samples, made only when wanted and measured once: the
-    # hull proof tries the samples before splitting a hull (a curve they refute is never proved by
-    # hulls, and the splits cost more), and the Lipschitz proof starts from them
-    lazy: dict = {}
-
-    def samples() -> tuple[np.ndarray, np.ndarray]:
-        if not lazy:
-            grid = _initial_grid(curve, n_initial)
-            pts = curve(grid)
-            lazy.update(grid=grid, first=(pts, world.clearance(pts), world.bounds_margin(pts)))
-        return lazy["first"][1], lazy["first"][2]
-
-    hull = prove_hull(curve.bezier_points(), world, clearance, samples=samples) if curve.degree >= 1 else None
+    first = _FirstSamples(curve, world, n_initial)
+    hull = prove_hull(curve.bezier_points(), world, clearance, samples=first) if curve.degree >= 1 else None
     if hull is not None and hull.proved:
         clear_ok = bounds_ok = True
         min_clear, message, n_intervals, proof = hull.min_clearance, "certified", hull.n_hulls, "convex hull"
     else:
-        samples()
         clear_ok, bounds_ok, min_clear, message, n_intervals = _lipschitz_clearance(
-            curve, world, clearance, lazy["grid"], max_depth, first=lazy["first"])
+            curve, world, clearance, first.grid, max_depth, first=first.values)
         proof = "lipschitz" if clear_ok and bounds_ok else ""
 
     # -- curvature -----------------------------------------------------------------------------
     curv_ok: bool | None = None
     kappa_bound: float | None = None
     if max_curvature is not None:
-        grid = lazy["grid"] if lazy else _initial_grid(curve, n_initial)
-        curv_ok, kappa_bound, n_curv, why = _certify_curvature(curve, max_curvature, grid, max_depth)
+        curv_ok, kappa_bound, n_curv, why = _certify_curvature(curve, max_curvature, first.grid, max_depth)
         n_intervals += n_curv
         if not curv_ok and message == "certified":
             message = why
     feasible = clear_ok and bounds_ok and (curv_ok is None or curv_ok)
     return Certificate(feasible, clear_ok, bounds_ok, curv_ok, min_clear, kappa_bound, n_intervals, message, proof)
+
+
+class _FirstSamples:
+    """The Lipschitz proof's parameter grid and the curve's clearance and bounds margin on it, each
+    computed on first use and once: the hull proof tries the samples before splitting a hull (a
+    curve they refute is never proved by hulls, and the splits cost more), the Lipschitz proof
+    starts from them, and the curvature proof uses the grid. Called, ``(clearance, margin)``."""
+
+    def __init__(self, curve: BSplineCurve, world: World, n_initial: int):
+        self._curve, self._world, self._n_initial = curve, world, n_initial
+
+    @cached_property
+    def grid(self) -> np.ndarray:
+        return _initial_grid(self._curve, self._n_initial)
+
+    @cached_property
+    def values(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(points, clearance, bounds margin)`` of the curve at :attr:`grid`."""
+        pts = self._curve(self.grid)
+        return pts, self._world.clearance(pts), self._world.bounds_margin(pts)
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.values[1], self.values[2]
 
 
 def _lipschitz_clearance(curve: BSplineCurve, world: World, clearance: float, grid: np.ndarray, max_depth: int,
