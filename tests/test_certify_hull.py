@@ -214,6 +214,35 @@ def test_curved_tangent_contact_is_proved_after_a_split():
     assert bad.refuted and not bad.proved
 
 
+def test_samples_refute_before_any_split_but_never_a_contact():
+    """``samples``: asked for once a piece fails before any split. A curve point closer than the
+    clearance refutes the curve at once (no splits); a curve touching the disk, whose samples sit on
+    the grown boundary up to rounding, is still proved by the splits."""
+    o, r = np.array([5.0, 5.0]), 1.0
+    world = World((0.0, 0.0, 10.0, 10.0), (Circle(tuple(o), r),))
+    calls = []
+
+    def samples_of(bez):
+        def samples():
+            calls.append(1)
+            pts = bernstein_eval(bez, np.linspace(0.0, 1.0, 101))[0]   # the apex (t = 1/2) among them
+            return world.clearance(pts), world.bounds_margin(pts)
+        return samples
+
+    # the parabola of the test above, touching the disk at its apex: its whole hull dips in
+    touching = elevate_quadratic((3.0, 6.4), (5.0, 5.6), (7.0, 6.4))
+    proof = prove_hull(touching, world, 0.0, samples=samples_of(touching))
+    assert proof.proved and calls == [1]
+    assert proof.n_hulls == prove_hull(touching, world, 0.0).n_hulls
+    calls.clear()
+    pushed = touching - np.array([0.0, 1e-3])
+    plain = prove_hull(pushed, world, 0.0)
+    fast = prove_hull(pushed, world, 0.0, samples=samples_of(pushed))
+    assert plain.refuted and fast.refuted and not fast.proved and calls == [1]
+    assert fast.n_hulls == len(pushed) < plain.n_hulls
+    assert fast.min_clearance == pytest.approx(-1e-3, abs=1e-9)
+
+
 @pytest.mark.parametrize("clearance", [0.0, 0.2])
 def test_control_polygon_cuts_obstacle_but_curve_does_not(clearance):
     """The B-spline points (and the first Bezier hull) overlap a disk the curve keeps clear of."""
