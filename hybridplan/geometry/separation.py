@@ -214,7 +214,7 @@ def _piece_planes(sets: np.ndarray, obs: ConvexObstacles, s_idx: np.ndarray, k_i
     c2 = _closest_on_segments(v[:, :, None, :], q[:, None, i, :], q[:, None, j, :])   # (P, E, npairs, 2)
     d2 = c2 - v[:, :, None, :]
     dirs = np.concatenate([d1.reshape(len(q), -1, 2), d2.reshape(len(q), -1, 2)], axis=1)
-    k = np.argmin(np.einsum("pki,pki->pk", dirs, dirs), axis=1)
+    k = np.argmin(dirs[..., 0] * dirs[..., 0] + dirs[..., 1] * dirs[..., 1], axis=1)   # (einsum: 5x slower here)
     closest, closest_ok = _unit(dirs[rows, k])
     sup1 = np.einsum("pi,pvi->pv", closest, v).max(axis=-1)
     gap1 = np.where(closest_ok, np.einsum("pi,pmi->pm", closest, q).min(axis=-1) - sup1, -np.inf)
