@@ -280,6 +280,7 @@ class SeedCost:
         self.poly_table = np.ascontiguousarray(table.transpose(0, 2, 1))    # (7, n_edges, n_polygons)
         self.poly_lo = tab.lo.T - cl                                         # (2, n_polygons)
         self.poly_hi = tab.hi.T + cl
+        self.poly_box = np.vstack([self.poly_lo, self.poly_hi])              # (4, n_polygons)
         self.poly_depth = np.array([p.depth for p in polys]) + cl
 
     def _polygons(self, xy: np.ndarray, balls) -> np.ndarray:
@@ -288,46 +289,71 @@ class SeedCost:
         Only samples inside a polygon's bounding box grown by the clearance can be closer than the
         clearance, so only those are measured, all polygons at once; each polygon's terms are
         summed in sample order and the polygons' sums added in turn, as the plain formula would.
+
+        The (polygon, chunk) pairs are screened with each chunk's own bounding box, not with
+        ``balls``: the box is exact (a chunk meets a grown box only if its box does), costs less
+        than the ball test, and keeps several times fewer pairs than a swarm's balls, which bound
+        the chunk from the control points.
         """
         n_batch, m = xy.shape[1:]
-        mid, rho = balls
-        lo, hi = self.poly_lo[:, :, None], self.poly_hi[:, :, None]
-        # (polygon, chunk) pairs whose ball meets the grown box
-        g = np.maximum(lo - mid[:, None, :], mid[:, None, :] - hi)
-        np.maximum(g, 0.0, out=g)
-        g *= g
-        g2 = g[0] + g[1]
-        rows, chunks = np.divmod(np.flatnonzero(g2 < rho * rho + self.slack), len(rho))
         c = self.chunk
-        pts = np.take(xy.reshape(2, -1, c), chunks, axis=1)          # (2, pairs, chunk)
+        # the samples as (coordinate, sample in chunk, chunk): the reductions over each chunk and
+        # the in-box test below run along contiguous rows of chunks
+        xt = np.ascontiguousarray(xy.reshape(2, -1, c).transpose(0, 2, 1))
+        n = xt.shape[2]
+        lo, hi = np.minimum.reduce(xt, axis=1), np.maximum.reduce(xt, axis=1)
+        # (polygon, chunk) pairs whose box meets the grown box
+        hit = lo[:, None, :] <= self.poly_hi[:, :, None]
+        hit &= hi[:, None, :] >= self.poly_lo[:, :, None]
+        rows, chunks = np.divmod(np.flatnonzero(hit[0] & hit[1]), n)
+        if not len(rows):
+            return np.zeros(n_batch)
         # the plain kernel's own screen: the samples inside the grown box
-        inbox = (pts >= self.poly_lo[:, rows, None]) & (pts <= self.poly_hi[:, rows, None])
-        idx = np.flatnonzero(inbox[0] & inbox[1])
-        pair = idx // c
-        parts = (chunks // (m // c))[pair]
-        rows = rows[pair]
-        px, py = pts[0].reshape(-1)[idx], pts[1].reshape(-1)[idx]
+        pts = xt.take(chunks, axis=2)                                # (2, chunk, pairs)
+        box = self.poly_box.take(rows, axis=1)[:, None, :]
+        inbox = pts >= box[:2]
+        inbox &= pts <= box[2:]
+        # pair by pair, samples in order
+        pair, j = np.divmod(np.flatnonzero((inbox[0] & inbox[1]).T), c)
+        if not len(pair):
+            return np.zeros(n_batch)
+        sample = chunks.take(pair)
+        parts = sample // (m // c)
+        rows = rows.take(pair)
+        sample *= c
+        sample += j
+        p = xy.reshape(2, -1).take(sample, axis=1)
+        px, py = p[0], p[1]
         # edges first, samples last: the reductions over the edges run along contiguous rows
         # the pairs run polygon by polygon: each polygon's edges repeated, not gathered pair by pair
         t = np.repeat(self.poly_table, np.bincount(rows, minlength=self.n_polygons), axis=2)
         ax, ay, abx, aby = t[0], t[1], t[2], t[3]
-        # point-segment distance exactly as world.point_segment_distance computes it
+        # point-segment distance exactly as world.point_segment_distance computes it (in place)
         apx = px - ax
         apy = py - ay
         s = apx * abx
-        s += apy * aby
+        q = apy * aby
+        s += q
         s /= t[4]
         np.maximum(s, 0.0, out=s)
         np.minimum(s, 1.0, out=s)
-        ex = px - (ax + s * abx)
-        ey = py - (ay + s * aby)
+        ex = np.multiply(s, abx, out=apx)
+        ex += ax
+        np.subtract(px, ex, out=ex)
+        ey = np.multiply(s, aby, out=s)
+        ey += ay
+        np.subtract(py, ey, out=ey)
         ex *= ex
         ey *= ey
         ex += ey
         d = np.sqrt(ex.min(axis=0))
         # even-odd crossing test exactly as Polygon.contains computes it
-        cross = (ay > py) != (t[5] > py)
-        cross &= px < ax + apy * abx / t[6]
+        cross = ay > py
+        cross ^= t[5] > py
+        x_cross = np.multiply(apy, abx, out=q)
+        x_cross /= t[6]
+        x_cross += ax
+        cross &= px < x_cross
         inside = np.logical_xor.reduce(cross, axis=0)
         sd = np.where(inside, -d, d)
         pen = np.maximum(0.0, (self.clearance - sd) / self.poly_depth[rows])
