@@ -355,8 +355,11 @@ class SeedCost:
         x_cross += ax
         cross &= px < x_cross
         inside = np.logical_xor.reduce(cross, axis=0)
-        sd = np.where(inside, -d, d)
-        pen = np.maximum(0.0, (self.clearance - sd) / self.poly_depth[rows])
+        # sd = -d inside, d outside, then max(0, (clearance - sd) / (depth + clearance)), in place
+        pen = np.negative(d, out=d, where=inside)
+        np.subtract(self.clearance, pen, out=pen)
+        pen /= self.poly_depth.take(rows)
+        np.maximum(0.0, pen, out=pen)
         sums = np.bincount(rows * n_batch + parts, weights=pen, minlength=self.n_polygons * n_batch)
         # a sum over axis 0 adds the rows in turn: polygon by polygon
         return sums.reshape(self.n_polygons, n_batch).sum(axis=0)
