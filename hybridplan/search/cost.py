@@ -104,9 +104,9 @@ class SeedCost:
     Notes
     -----
     Up to :attr:`FULL_CIRCLES` circles every sample-circle pair is screened at once (one matrix
-    product); with more circles, or with polygons, the samples are screened by chunk balls:
-    :meth:`terms` takes each chunk's bounding box's circumscribed ball, :class:`SwarmCost` a ball
-    from the curve's control points.
+    product); with more circles the samples are screened by chunk balls: :meth:`terms` takes each
+    chunk's bounding box's circumscribed ball, :class:`SwarmCost` a ball from the curve's control
+    points. Polygons screen the chunks by their own bounding boxes.
     """
 
     #: up to this many circles all sample-circle pairs are screened by one matrix product
@@ -134,7 +134,8 @@ class SeedCost:
         self.full_circles = self.n_circles <= self.FULL_CIRCLES
         self.grids = world.grids
         self._prepare_polygons()
-        self.balls_needed = bool(self.n_polygons or (self.n_circles and not self.full_circles))
+        # (only the chunked circle kernel uses the chunks' balls; polygons screen by the chunks' boxes)
+        self.balls_needed = bool(self.n_circles and not self.full_circles)
 
     def terms(self, xy: np.ndarray) -> CostTerms:
         """Cost terms of paths ``xy`` of shape ``(2, batch, n_samples)`` (x, then y)."""
@@ -159,7 +160,7 @@ class SeedCost:
         if self.n_obstacles:
             total = self._circles(xy, balls)
             if self.n_polygons:
-                total = total + self._polygons(xy, balls)
+                total = total + self._polygons(xy)
             if self.grids:
                 # the points as a view (batch, n_samples, 2) whose coordinate rows are contiguous
                 pts = xy.transpose(1, 2, 0)
@@ -283,15 +284,15 @@ class SeedCost:
         self.poly_box = np.vstack([self.poly_lo, self.poly_hi])              # (4, n_polygons)
         self.poly_depth = np.array([p.depth for p in polys]) + cl
 
-    def _polygons(self, xy: np.ndarray, balls) -> np.ndarray:
+    def _polygons(self, xy: np.ndarray) -> np.ndarray:
         """Sum over samples and polygons of ``max(0, (clearance - sd) / (depth + clearance))``.
 
         Only samples inside a polygon's bounding box grown by the clearance can be closer than the
         clearance, so only those are measured, all polygons at once; each polygon's terms are
         summed in sample order and the polygons' sums added in turn, as the plain formula would.
 
-        The (polygon, chunk) pairs are screened with each chunk's own bounding box, not with
-        ``balls``: the box is exact (a chunk meets a grown box only if its box does), costs less
+        The (polygon, chunk) pairs are screened with each chunk's own bounding box, not with the
+        chunks' balls: the box is exact (a chunk meets a grown box only if its box does), costs less
         than the ball test, and keeps several times fewer pairs than a swarm's balls, which bound
         the chunk from the control points.
         """
