@@ -250,6 +250,58 @@ def test_swarm_cost_matches_brute_force(world_name, kind, clearance):
     assert np.any(ref > _brute_cost(xy, World(w.bounds, ()), clearance, 100.0))  # some paths collide
 
 
+@pytest.mark.parametrize("world_name", sorted(WORLDS))
+@pytest.mark.parametrize("kind", ["bspline", "bezier"])
+@pytest.mark.parametrize("clearance", [0.0, 0.25])
+def test_compiled_swarm_cost_is_the_numpy_kernels(world_name, kind, clearance):
+    # the compiled kernel (cost_kernel) gives the NumPy kernels' costs bit for bit: paths that
+    # collide, graze the grown obstacles, leave the bounds (control points outside the box) and NaN
+    from hybridplan.curves import curve_family
+    from hybridplan.search.cost import SwarmCost, seed_cost_xy
+
+    w = WORLDS[world_name]()
+    x0, y0, x1, y1 = w.bounds
+    s = curve_family(kind, 5, 3).sample_matrix(100)
+    start, goal = np.array([x0, y0 + 0.2]), np.array([x1 - 0.3, y1])         # on the bounds
+    rng = np.random.default_rng(3)
+    lo, hi = np.tile([x0, y0], 3), np.tile([x1, y1], 3)
+    swarms = [rng.uniform(lo, hi, size=(40, 6)) for _ in range(5)]
+    swarms.append(np.where(rng.random((40, 6)) < 0.5, lo, hi))                 # on the box's faces
+    swarms.append(rng.uniform(lo - 2.0, hi + 2.0, size=(40, 6)))               # outside the bounds
+    bunched = rng.uniform(lo, hi, size=(40, 6))
+    bunched[:10] = 5.0 + 1e-3 * rng.normal(size=(10, 6))
+    swarms.append(bunched)
+    with_nan = rng.uniform(lo, hi, size=(40, 6))
+    with_nan[3, 0] = np.nan
+    swarms.append(with_nan)
+    f = SwarmCost(w, s, start, goal, clearance, 100.0)
+    assert f.compiled
+    got = [f(x) for x in swarms]
+    samples = [f.samples(x) for x in swarms]
+    f.compiled = False
+    for g, x, xy in zip(got[:-1], swarms, samples):
+        # the NumPy kernels from the samples' own chunk boxes, and from the control points' balls
+        np.testing.assert_array_equal(g, seed_cost_xy(xy[0], xy[1], w, clearance, 100.0).cost)
+        np.testing.assert_array_equal(g, f(x))
+        np.testing.assert_allclose(g, _brute_cost(xy, w, clearance, 100.0), rtol=1e-12, atol=0)
+    # a NaN particle costs NaN and leaves the others' costs alone (the NumPy kernels' screens
+    # are not made for NaN: a control point's NaN makes every ball NaN, the KD-tree refuses it)
+    assert np.isnan(got[-1][3])
+    keep = np.arange(40) != 3
+    xy = samples[-1][:, keep]
+    np.testing.assert_array_equal(got[-1][keep], seed_cost_xy(xy[0], xy[1], w, clearance, 100.0).cost)
+
+
+@pytest.mark.parametrize("n", [*range(0, 40), 99, 127, 128, 129, 135, 255, 256, 257, 1000, 1001, 4097])
+def test_compiled_pairwise_sum_is_numpys(n):
+    from hybridplan.search.cost_kernel import _pairwise_sum
+
+    rng = np.random.default_rng(n)
+    for scale in (1.0, 1e-8, 1e8):
+        a = rng.random(n + 3) * scale * 10.0 ** rng.integers(-6, 7, size=n + 3)
+        assert _pairwise_sum(a, n) == np.add.reduce(a[:n])
+
+
 @pytest.mark.parametrize("full", [True, False])
 def test_screened_circles_keep_pairs_at_the_surface(full, monkeypatch):
     # samples a hair inside and outside grown circles, screened by all pairs or by chunks

@@ -1,6 +1,6 @@
 """Imports: every module imports on its own, and ``import hybridplan`` stays light.
 
-The heavy optional stacks (OMPL, matplotlib, Dask, casadi) load only in the code that uses them;
+The heavy optional stacks (OMPL, matplotlib, Dask, casadi, Numba) load only in the code that uses them;
 the method registry imports only the module of the method asked for.
 """
 
@@ -17,7 +17,7 @@ import pytest
 import hybridplan
 from hybridplan.methods.registry import METHODS, get_method, method_names, options_type
 
-HEAVY = ("ompl", "matplotlib", "dask", "distributed", "casadi")
+HEAVY = ("ompl", "matplotlib", "dask", "distributed", "casadi", "numba")
 
 
 def _python(code: str, timeout: float = 120) -> subprocess.CompletedProcess:

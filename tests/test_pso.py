@@ -1,6 +1,7 @@
 """PSO on known functions, its options, and the seed method end to end through ``hybridplan.plan``."""
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -138,6 +139,41 @@ def test_velocity_clamp_limits_steps():
     pso(rec, LO, HI, PSOOptions(n_particles=10, max_iter=20, velocity_clamp=0.05), rng=np.random.default_rng(0))
     steps = np.abs(np.diff(np.stack(seen), axis=0))
     assert steps.max() <= 0.05 * 10 + 1e-12
+
+
+@pytest.mark.parametrize("variant", ["gbest", "dms"])
+@pytest.mark.parametrize("objective", ["sphere", "corner", "nan", "ties"])
+def test_compiled_update_is_the_numpy_update(variant, objective):
+    # the compiled update moves every particle exactly as the NumPy one: velocities, the mirror
+    # at the box's faces, personal bests (ties, NaN costs) and the global best, iteration by iteration
+    lo, hi = np.array([-1.0, 2.0, 0.0, -3.0]), np.array([1.0, 3.0, 10.0, 3.0])
+    funs = {
+        "sphere": sphere,
+        "corner": lambda x: x @ np.array([1.0, -1.0, 1.0, 0.5]),     # optimum on the faces
+        "nan": lambda x: np.where(x[:, 0] > 0.5, np.nan, sphere(x)),  # some costs are NaN
+        "ties": lambda x: np.floor(4.0 * sphere(x) / 100.0),         # many equal costs
+    }
+    runs = []
+    for compiled in (False, True):
+        seen = []
+
+        def fun(x):
+            seen.append(x.copy())
+            return funs[objective](x)
+
+        opts = PSOOptions(n_particles=17, max_iter=40, variant=variant, velocity_clamp=0.3)
+        runs.append((pso(fun, lo, hi, opts, rng=np.random.default_rng(11), compiled=compiled), np.stack(seen)))
+    (a, xa), (b, xb) = runs
+    np.testing.assert_array_equal(xa, xb)
+    np.testing.assert_array_equal(a.personal_best_x, b.personal_best_x)
+    np.testing.assert_array_equal(a.personal_best_f, b.personal_best_f)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert a.best_cost_history == b.best_cost_history
+    assert (a.nit, a.nfev, a.stop_reason) == (b.nit, b.nfev, b.stop_reason)
+    if objective == "corner":
+        assert np.any(xa == lo) and np.any(xa == hi)  # the mirror was exercised
+    if objective == "nan":  # a NaN cost counts as inf: it neither wins nor stalls the swarm
+        assert np.isfinite(a.fun) and a.x[0] <= 0.5 and np.isinf(a.personal_best_f).sum() < 17
 
 
 def test_group_best_matches_bruteforce():
@@ -290,6 +326,17 @@ def test_pso_feasible_with_clearance():
         _check_result(r, scen, "pso", seed)
         feasible += r.feasible
     assert feasible >= 3
+
+
+@pytest.mark.parametrize("method", ["pso", "dms-pso", "pso-bezier"])
+def test_compiled_and_numpy_plans_are_the_same(method):
+    # the compiled loops (the default) and the NumPy kernels give the same plan, bit for bit
+    scen = hp.family_scenario("nonconvex", 2)  # circles and nonconvex polygons
+    a = hp.plan(scen, method=method, seed=5, optimality_gap=False)
+    b = hp.plan(scen, method=method, seed=5, optimality_gap=False, options={"compiled": False})
+    np.testing.assert_array_equal(a.path, b.path)
+    assert a.history == b.history and a.metrics["cost"] == b.metrics["cost"]
+    assert "numba" in sys.modules
 
 
 def test_same_seed_same_result():

@@ -20,7 +20,7 @@ import numpy as np
 from ..certified_result import certified_result, uncertified_result
 from ..search.cost import DEFAULT_BETA, SwarmCost, seed_cost
 from ..curves import CURVE_KINDS, CurveFamily, curve_family
-from ..options import Int, OneOf, Real, nested, option, options_dataclass
+from ..options import Bool, Int, OneOf, Real, nested, option, options_dataclass
 from ..search.pso import PSOOptions, pso
 from .registry import register_method
 from ..result import PlanResult, Status
@@ -57,6 +57,11 @@ class SeedPlannerOptions:
         0.1 % of the world's diagonal; 0 is the seed's exact cost.
     pso : PSOOptions
         The swarm's settings (a dict of its fields is accepted).
+    compiled : bool, default True
+        Evaluate the swarm's cost and update it in compiled loops (Numba) on worlds without
+        occupancy grids: the same numbers as the NumPy kernels, 3-4 times faster on the seed's
+        worlds. Loading Numba costs about 0.6 s once per process (the first compilation, once per
+        installation, some seconds); ``False`` avoids that in a process that plans only once.
     """
 
     curve: str = option("bspline", _CURVE)
@@ -66,6 +71,7 @@ class SeedPlannerOptions:
     beta: float = option(DEFAULT_BETA, Real(0.0))
     margin: float | None = option(None, Real(0.0, optional=True))
     pso: PSOOptions = nested(PSOOptions)
+    compiled: bool = option(True, Bool())
 
 
 @options_dataclass
@@ -145,13 +151,14 @@ def search(
     clearance = scenario.clearance + (1e-3 * world.size if options.margin is None else options.margin)
     # the whole swarm's samples come out of one matrix product per coordinate (see SwarmCost)
     objective = SwarmCost(world, family.sample_matrix(options.n_samples), scenario.start, scenario.goal,
-                          clearance, beta)
+                          clearance, beta, compiled=options.compiled)
 
     x0, y0, x1, y1 = world.bounds
     lower = np.tile([x0, y0], options.n_free)
     upper = np.tile([x1, y1], options.n_free)
     deadline = None if time_limit is None else t0 + time_limit
-    out = pso(objective, lower, upper, options.pso, rng=np.random.default_rng(seed), deadline=deadline, callback=callback)
+    out = pso(objective, lower, upper, options.pso, rng=np.random.default_rng(seed), deadline=deadline,
+              callback=callback, compiled=objective.compiled)
     best = _points(scenario, out.x[None])[0]
     # reported figures are the seed cost at the scenario's own clearance (without the margin)
     terms = seed_cost(family.samples(best, options.n_samples), world, scenario.clearance, beta)

@@ -22,6 +22,12 @@ enclosed in a ball, and only the samples of chunks whose ball meets an obstacle 
 clearance) are measured exactly. The exact part computes every term as the plain formula does and
 adds the terms in the same order (obstacle by obstacle, samples in order), so the screening changes
 no bit of the result. The kernels live in :class:`SeedCost`, prepared once per world and clearance.
+
+The swarm's evaluations (:class:`SwarmCost`) run the same arithmetic as one compiled loop
+(:mod:`.cost_kernel`, Numba) on every world without an occupancy grid: bit for bit these NumPy
+kernels' costs, 3-10 times faster (a swarm of the seed's on its worlds: about 30 us an evaluation
+against 140 us), because the NumPy kernels' time is mostly array passes and their temporaries.
+The NumPy kernels remain the reference (:func:`seed_cost`) and the grids' kernel.
 """
 
 from __future__ import annotations
@@ -283,6 +289,7 @@ class SeedCost:
         self.poly_hi = tab.hi.T + cl
         self.poly_box = np.vstack([self.poly_lo, self.poly_hi])              # (4, n_polygons)
         self.poly_depth = np.array([p.depth for p in polys]) + cl
+        self.poly_edges = tab.real.sum(axis=1).astype(float)                  # real edges per polygon
 
     def _polygons(self, xy: np.ndarray) -> np.ndarray:
         """Sum over samples and polygons of ``max(0, (clearance - sd) / (depth + clearance))``.
@@ -376,6 +383,8 @@ class SwarmCost(SeedCost):
         ``S``; its rows sum to 1 (a partition of unity, as every curve family's do).
     start, goal : array-like (2,)
     clearance, beta : float
+    compiled : bool, default True
+        Run the compiled kernel (loads Numba) where the world has no occupancy grid.
 
     Notes
     -----
@@ -384,10 +393,13 @@ class SwarmCost(SeedCost):
     entries sum to 0) and ``R`` bounds the distance of every control point from a fixed centre:
     ``|E_i P| = |E_i (P - c)| <= sum |E_ik| R``. The chord's midpoint and half-length plus that
     bound give each chunk's ball from two samples and no reduction over the samples.
+
+    Without occupancy grids a call runs the compiled kernel (:mod:`.cost_kernel`; the attribute
+    ``compiled`` is then true, and setting it false runs the NumPy kernels, which give the same bits).
     """
 
     def __init__(self, world: World, sample_matrix: np.ndarray, start, goal, clearance: float = 0.0,
-                 beta: float = DEFAULT_BETA):
+                 beta: float = DEFAULT_BETA, *, compiled: bool = True):
         s = np.asarray(sample_matrix, dtype=float)
         super().__init__(world, s.shape[0], clearance, beta)
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
@@ -406,6 +418,19 @@ class SwarmCost(SeedCost):
         # R: control points about the centre of the world's box; start and goal are fixed
         self.box_centre = self.centre.reshape(2)
         self.ends_reach = np.abs(np.stack([start, goal]) - self.box_centre).max(axis=0)
+        # the compiled kernel (bit for bit the NumPy kernels) on worlds of circles and polygons,
+        # 3-10 times faster at every size; occupancy grids keep the NumPy kernels
+        self.compiled = bool(compiled) and not self.grids
+        if self.compiled:
+            from .cost_kernel import swarm_cost
+
+            self._kernel = swarm_cost
+            circles = np.vstack([self.cc, self.grown, self.grown * self.grown + self.slack])
+            polygons = ((self.poly_table, np.vstack([self.poly_box, self.poly_depth, self.poly_edges]))
+                        if self.n_polygons else (np.zeros((7, 1, 0)), np.zeros((6, 0))))
+            params = np.array([*self.bounds, *self.centre.reshape(2), self.clearance,
+                               self.m * self.n_obstacles, self.beta, self.size])
+            self._kernel_tables = (self.chunk, circles, *polygons, params)
 
     def samples(self, x: np.ndarray) -> np.ndarray:
         """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``."""
@@ -421,6 +446,10 @@ class SwarmCost(SeedCost):
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Cost of particles ``x`` ``(n_particles, 2 * n_free)``, shape ``(n_particles,)``."""
         xy = self.samples(x)
+        if self.compiled:
+            out = np.empty((3, len(x)))
+            self._kernel(xy, *self._kernel_tables, out)
+            return out[0]
         if not self.balls_needed:
             return self._terms(xy, None).cost
         if self.balls_from_samples:

@@ -111,13 +111,14 @@ def pso(
     rng: np.random.Generator,
     deadline: float | None = None,
     callback: Callable[[int, float], object] | None = None,
+    compiled: bool = False,
 ) -> PSOOutcome:
     """Minimise ``fun`` over the box ``[lower, upper]``.
 
     Parameters
     ----------
     fun : callable
-        Batch objective: ``(n_particles, dim) -> (n_particles,)``.
+        Batch objective: ``(n_particles, dim) -> (n_particles,)``; a NaN cost counts as ``inf``.
     lower, upper : ndarray (dim,)
         Box; positions are kept inside it (a particle leaving it is put back on the face and its
         velocity along that axis is reversed, Yarpiz's "velocity mirror effect").
@@ -128,6 +129,10 @@ def pso(
         ``time.perf_counter()`` value after which the swarm stops.
     callback : callable, optional
         ``callback(iteration, best_cost)`` after every iteration; a true return value stops.
+    compiled : bool, default False
+        Run the update in compiled loops (:mod:`.pso_step`, Numba): the same numbers, several
+        times faster on the seed's swarm. Worth it where the objective is cheap enough for the
+        update to show (a compiled one); it loads Numba.
     """
     lower = np.asarray(lower, dtype=float)
     upper = np.asarray(upper, dtype=float)
@@ -136,7 +141,7 @@ def pso(
 
     x = rng.uniform(lower, upper, size=(n, dim))
     v = np.zeros((n, dim))
-    f = np.asarray(fun(x), dtype=float)
+    f = _costs(fun, x)
     nfev = n
     # attractors[0] holds the personal bests, attractors[1] each particle's social attractor (the
     # global best, or its sub-swarm's best), so one subtraction gives both pulls' gaps
@@ -165,6 +170,10 @@ def pso(
     # the constant operands at full size: a broadcast row costs more than the operation on it
     coef = np.empty((2, n, dim))
     coef[0], coef[1] = options.c1, options.c2
+    if compiled:
+        from .pso_step import keep_best, move
+
+        box = (vmax, lower, upper)
     lower, upper, vmax = (np.tile(b, (n, 1)) for b in (lower, upper, vmax))
     neg_vmax = -vmax
     social_stale = True        # attractors[1] does not hold the global best
@@ -178,29 +187,35 @@ def pso(
             social_stale = False
         # one draw of both random matrices: the same numbers as two draws of (n, dim)
         rng.random(out=r)
-        v *= w
-        r *= coef
-        np.subtract(attractors, x, out=gap)
-        r *= gap
-        v += r[0]
-        v += r[1]
-        # np.clip's dispatch costs more than the clipping on these sizes: max then min is the same
-        np.maximum(v, neg_vmax, out=v)
-        np.minimum(v, vmax, out=v)
-        x += v
-        np.maximum(x, lower, out=clipped)
-        np.minimum(clipped, upper, out=clipped)
-        # a coordinate moved back onto the box is one that left it (x < lower or x > upper)
-        np.not_equal(clipped, x, out=outside)
-        np.negative(v, out=v, where=outside)
-        x, clipped = clipped, x
+        if compiled:
+            move(x, v, attractors, r, options.c1, options.c2, w, *box)
+        else:
+            v *= w
+            r *= coef
+            np.subtract(attractors, x, out=gap)
+            r *= gap
+            v += r[0]
+            v += r[1]
+            # np.clip's dispatch costs more than the clipping on these sizes: max then min is the same
+            np.maximum(v, neg_vmax, out=v)
+            np.minimum(v, vmax, out=v)
+            x += v
+            np.maximum(x, lower, out=clipped)
+            np.minimum(clipped, upper, out=clipped)
+            # a coordinate moved back onto the box is one that left it (x < lower or x > upper)
+            np.not_equal(clipped, x, out=outside)
+            np.negative(v, out=v, where=outside)
+            x, clipped = clipped, x
 
-        f = np.asarray(fun(x), dtype=float)
+        f = _costs(fun, x)
         nfev += n
-        better = f < pbest_f
-        np.copyto(pbest_x, x, where=better[:, None])
-        np.copyto(pbest_f, f, where=better)
-        g = int(pbest_f.argmin())
+        if compiled:
+            g = keep_best(x, f, pbest_x, pbest_f)
+        else:
+            better = f < pbest_f
+            np.copyto(pbest_x, x, where=better[:, None])
+            np.copyto(pbest_f, f, where=better)
+            g = int(pbest_f.argmin())
         if pbest_f[g] < gbest_f:
             stall = 0 if pbest_f[g] < gbest_f - 1e-12 * max(1.0, abs(gbest_f)) else stall + 1
             gbest_x, gbest_f = pbest_x[g].copy(), float(pbest_f[g])
@@ -223,6 +238,14 @@ def pso(
             reason = "time_limit"
             break
     return PSOOutcome(gbest_x, gbest_f, it, nfev, pbest_x, pbest_f, history, reason)
+
+
+def _costs(fun, x: np.ndarray) -> np.ndarray:
+    """``fun(x)`` as a contiguous float array, a NaN cost counted as ``inf`` (worse than any)."""
+    f = np.ascontiguousarray(fun(x), dtype=float)
+    if np.isnan(f).any():
+        f = np.where(np.isnan(f), np.inf, f)
+    return f
 
 
 def _regroup(rng: np.random.Generator, n: int, size: int) -> np.ndarray:
