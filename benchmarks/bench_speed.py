@@ -16,7 +16,8 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
    world and seed (or "not within 5 s");
 3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles;
 4. the PSO stage alone (``timings["pso"]``): the default method's where it ran, and the seed
-   method's (``pso``, the seed paper's settings);
+   method's (``pso``, the seed paper's settings), compiled (the default) and with the NumPy kernels
+   (``compiled=False``) in the same run, warm and in a fresh process (which loads Numba);
 5. plan time against obstacle count (10, 30, 100, 300, 1000 random circles), also as CSV with
    ``--csv``;
 6. the cold command line, ``hybridplan plan seed-env1 --seed 0 --out ...`` from process start to
@@ -293,20 +294,40 @@ def oracle_alone(args):
     print()
 
 
+def _fresh_pso_seconds(compiled: bool) -> float:
+    """The seed method's PSO stage on seed-env1 in a fresh interpreter (Numba loaded there or not)."""
+    code = ("import hybridplan as hp\n"
+            f"r = hp.plan('seed-env1', 'pso', seed=0, optimality_gap=False, options={{'compiled': {compiled}}})\n"
+            "print(r.timings['pso'])")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    return float(proc.stdout.strip().splitlines()[-1])
+
+
 def pso_stage(args, fams):
     rows = []
     for name in hp.builtin_names():
-        t = []
+        t, t_numpy = [], []
         for k in range(args.seeds):
-            rs = _repeat(lambda: hp.plan(name, "pso", seed=k, optimality_gap=False), args.repeats, args.budget)
-            t.append(_median([r.timings["pso"] for r in rs]))
-        rows.append([f"`pso` (seed settings: 50 particles, 100 iterations) on {name}", _vs(_median(t), TARGET["pso"])])
+            # the compiled loops (the default) and the NumPy kernels, alternately in the same run
+            for compiled, into in ((True, t), (False, t_numpy)):
+                opts = {"compiled": compiled}
+                rs = _repeat(lambda: hp.plan(name, "pso", seed=k, optimality_gap=False, options=opts),
+                             args.repeats, args.budget)
+                into.append(_median([r.timings["pso"] for r in rs]))
+        rows.append([f"`pso` (seed settings: 50 particles, 100 iterations) on {name}", _vs(_median(t), TARGET["pso"]),
+                     _ms(_median(t_numpy))])
+    fresh = [_fresh_pso_seconds(True) for _ in range(args.cli_runs)]
+    fresh_numpy = [_fresh_pso_seconds(False) for _ in range(args.cli_runs)]
+    rows.append([f"`pso` on seed-env1, the first plan in a fresh process ({len(fresh)} processes: loads Numba)",
+                 _ms(_median(fresh)), _ms(_median(fresh_numpy))])
     for key in ("always", "small", "mid", "dense", "d1000"):
         f = fams[key]
         rows.append([f"default method's PSO stage, {f.label} (ran in {f.pso_ran} of {f.runs} plans)",
-                     _vs(_median(f.pso), TARGET["pso"])])
+                     _vs(_median(f.pso), TARGET["pso"]), ""])
     print("## The PSO stage alone (`result.timings[\"pso\"]`)\n")
-    print(_table(["what", "median PSO time"], rows))
+    print("The swarm's cost and update run as compiled loops (Numba) by default; the last column runs the "
+          "NumPy kernels (`options={\"compiled\": False}`), which give the same swarm bit for bit.\n")
+    print(_table(["what", "median PSO time (compiled, default)", "NumPy kernels"], rows))
     print()
 
 

@@ -1,9 +1,9 @@
 """The seed method: PSO over the free points of a curve family, scored by the seed cost.
 
 A particle is the ``n_free`` free points of a path ``[start, free..., goal]`` (flattened to
-``2 * n_free`` coordinates, each inside the world's bounds). The whole swarm's paths are sampled in
-one matrix product with the family's cached basis matrix and scored by
-:func:`hybridplan.search.cost.seed_cost`.
+``2 * n_free`` coordinates, each inside the world's bounds). The whole swarm's paths are sampled
+with the family's cached basis matrix and scored by the seed cost
+(:class:`hybridplan.search.cost.SwarmCost`, compiled where the world has no occupancy grid).
 
 Methods registered here: ``pso`` (clamped B-spline, global-best PSO: the seed's settings),
 ``pso-bezier`` (composite C1 cubic Bezier through the points), ``pso-spline`` (interpolating cubic
@@ -149,7 +149,7 @@ def search(
     family = curve_family(options.curve, options.n_free + 2, options.degree)
     world, beta = scenario.world, options.beta
     clearance = scenario.clearance + (1e-3 * world.size if options.margin is None else options.margin)
-    # the whole swarm's samples come out of one matrix product per coordinate (see SwarmCost)
+    # the whole swarm's samples and costs at once, from the family's basis matrix (see SwarmCost)
     objective = SwarmCost(world, family.sample_matrix(options.n_samples), scenario.start, scenario.goal,
                           clearance, beta, compiled=options.compiled)
 
