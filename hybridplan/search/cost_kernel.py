@@ -140,19 +140,17 @@ def _polygon_term(px, py, table, q, n_edges, clearance, depth):
 
 
 @njit(cache=True, nogil=True)
-def swarm_cost(x, free_t, base, chunk, circles, poly_table, poly_box, params, out):
-    """Seed cost of a swarm's paths: ``out`` ``(3, batch)`` gets cost, length, violation.
+def swarm_cost(xy, chunk, circles, poly_table, poly_box, params, out):
+    """Seed cost of paths ``xy`` ``(2, batch, m)``: ``out`` ``(3, batch)`` gets cost, length, violation.
 
-    The paths are :meth:`~.cost.SwarmCost.samples` of particles ``x`` ``(batch, 2 * n_free)``:
-    ``free_t`` ``(n_free, m)`` holds the free points' sample weights and ``base`` ``(2, m)`` the
-    fixed ends' share of the samples. ``circles`` ``(4, n_circles)``: centres about the world's centre, radii grown by the clearance
+    ``circles`` ``(4, n_circles)``: centres about the world's centre, radii grown by the clearance
     and the squared screen radius (grown radius squared plus slack). ``poly_table``
     ``(7, n_edges, n_polygons)`` is :class:`~.cost.SeedCost`'s edge table and ``poly_box``
     ``(6, n_polygons)`` its grown boxes (low x, low y, high x, high y), grown depths and edge counts.
     ``params``: the bounds (4), the world's centre (2), the clearance, ``m`` times the obstacle
     count (0: no obstacle), ``beta`` and the world's diagonal.
     """
-    nb, nf, m = x.shape[0], free_t.shape[0], free_t.shape[1]
+    nb, m = xy.shape[1], xy.shape[2]
     n_chunks = m // chunk
     nc, npoly = circles.shape[1], poly_box.shape[1]
     x0, y0, x1, y1, cx, cy = params[0], params[1], params[2], params[3], params[4], params[5]
@@ -166,25 +164,8 @@ def swarm_cost(x, free_t, base, chunk, circles, poly_table, poly_box, params, ou
     rx, ry = np.empty(m), np.empty(m)
     box = np.empty((4, n_chunks))      # about the centre: circles
     raw = np.empty((4, n_chunks))      # raw coordinates: polygons
-    xs, ys = np.empty(m), np.empty(m)
     for p in range(nb):
-        # the samples, as SwarmCost.samples sums them: the free points' terms in turn, then the ends
-        if nf:
-            px, py = x[p, 0], x[p, 1]
-            for i in range(m):
-                xs[i] = px * free_t[0, i]
-                ys[i] = py * free_t[0, i]
-            for k in range(1, nf):
-                px, py = x[p, 2 * k], x[p, 2 * k + 1]
-                for i in range(m):
-                    xs[i] = xs[i] + px * free_t[k, i]
-                    ys[i] = ys[i] + py * free_t[k, i]
-            for i in range(m):
-                xs[i] = xs[i] + base[0, i]
-                ys[i] = ys[i] + base[1, i]
-        else:
-            xs[:] = base[0]
-            ys[:] = base[1]
+        xs, ys = xy[0, p], xy[1, p]
         for i in range(m - 1):
             dx = xs[i + 1] - xs[i]
             dy = ys[i + 1] - ys[i]
