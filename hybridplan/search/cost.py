@@ -409,6 +409,7 @@ class SwarmCost(SeedCost):
         self.free_t = np.ascontiguousarray(s[:, 1:-1].T)
         self.base = (np.outer(s[:, 0], start) + np.outer(s[:, -1], goal)).T[:, None, :].copy()
         self._bases: dict[int, np.ndarray] = {}
+        self._products: dict[int, np.ndarray] = {}
         c = self.chunk
         rows = s.reshape(-1, c, s.shape[1])                 # (n_chunks, chunk, n_points)
         frac = np.linspace(0.0, 1.0, c)[None, :, None] if c > 1 else np.zeros((1, 1, 1))
@@ -430,7 +431,7 @@ class SwarmCost(SeedCost):
                         if self.n_polygons else (np.zeros((7, 1, 0)), np.zeros((6, 0))))
             params = np.array([*self.bounds, *self.centre.reshape(2), self.clearance,
                                self.m * self.n_obstacles, self.beta, self.size])
-            self._kernel_tables = (self.chunk, circles, *polygons, params)
+            self._kernel_tables = (np.ascontiguousarray(self.base[:, 0]), self.chunk, circles, *polygons, params)
 
     def samples(self, x: np.ndarray) -> np.ndarray:
         """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``."""
@@ -445,11 +446,17 @@ class SwarmCost(SeedCost):
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Cost of particles ``x`` ``(n_particles, 2 * n_free)``, shape ``(n_particles,)``."""
-        xy = self.samples(x)
         if self.compiled:
+            # the free points' share of the samples into a work array reused by every call of
+            # this batch size; the kernel adds the ends' share (the same sum as samples())
+            prod = self._products.get(len(x))
+            if prod is None:
+                prod = self._products[len(x)] = np.empty((2, len(x), self.m))
+            np.matmul(x.reshape(len(x), self.n_free, 2).transpose(2, 0, 1), self.free_t, out=prod)
             out = np.empty((3, len(x)))
-            self._kernel(xy, *self._kernel_tables, out)
+            self._kernel(prod, *self._kernel_tables, out)
             return out[0]
+        xy = self.samples(x)
         if not self.balls_needed:
             return self._terms(xy, None).cost
         if self.balls_from_samples:

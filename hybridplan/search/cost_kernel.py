@@ -140,8 +140,11 @@ def _polygon_term(px, py, table, q, n_edges, clearance, depth):
 
 
 @njit(cache=True, nogil=True)
-def swarm_cost(xy, chunk, circles, poly_table, poly_box, params, out):
-    """Seed cost of paths ``xy`` ``(2, batch, m)``: ``out`` ``(3, batch)`` gets cost, length, violation.
+def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
+    """Seed cost of paths ``prod + base``: ``out`` ``(3, batch)`` gets cost, length, violation.
+
+    The samples of path ``p`` are ``prod[:, p] + base`` (``(2, batch, m)`` and ``(2, m)``: the
+    free points' and the fixed ends' shares, added as :meth:`~.cost.SwarmCost.samples` adds them).
 
     ``circles`` ``(4, n_circles)``: centres about the world's centre, radii grown by the clearance
     and the squared screen radius (grown radius squared plus slack). ``poly_table``
@@ -150,7 +153,7 @@ def swarm_cost(xy, chunk, circles, poly_table, poly_box, params, out):
     ``params``: the bounds (4), the world's centre (2), the clearance, ``m`` times the obstacle
     count (0: no obstacle), ``beta`` and the world's diagonal.
     """
-    nb, m = xy.shape[1], xy.shape[2]
+    nb, m = prod.shape[1], prod.shape[2]
     n_chunks = m // chunk
     nc, npoly = circles.shape[1], poly_box.shape[1]
     x0, y0, x1, y1, cx, cy = params[0], params[1], params[2], params[3], params[4], params[5]
@@ -164,8 +167,11 @@ def swarm_cost(xy, chunk, circles, poly_table, poly_box, params, out):
     rx, ry = np.empty(m), np.empty(m)
     box = np.empty((4, n_chunks))      # about the centre: circles
     raw = np.empty((4, n_chunks))      # raw coordinates: polygons
+    xs, ys = np.empty(m), np.empty(m)
     for p in range(nb):
-        xs, ys = xy[0, p], xy[1, p]
+        for i in range(m):
+            xs[i] = prod[0, p, i] + base[0, i]
+            ys[i] = prod[1, p, i] + base[1, i]
         for i in range(m - 1):
             dx = xs[i + 1] - xs[i]
             dy = ys[i + 1] - ys[i]
