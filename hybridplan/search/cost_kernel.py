@@ -104,6 +104,16 @@ def _gap(lo, hi, c):
 
 
 @njit(cache=True, nogil=True)
+def _union(boxes, n):
+    """The box ``(low x, low y, high x, high y)`` around the first ``n`` boxes (columns) of ``boxes``."""
+    lx, ly, hx, hy = boxes[0, 0], boxes[1, 0], boxes[2, 0], boxes[3, 0]
+    for j in range(1, n):
+        lx, ly = min(lx, boxes[0, j]), min(ly, boxes[1, j])
+        hx, hy = max(hx, boxes[2, j]), max(hy, boxes[3, j])
+    return lx, ly, hx, hy
+
+
+@njit(cache=True, nogil=True)
 def _polygon_term(px, py, table, q, n_edges, clearance, depth):
     """``max(0, (clearance - sd) / depth)`` of a point and polygon ``q`` of the edge table.
 
@@ -207,10 +217,7 @@ def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
             # x - c is monotone in x: the box of the samples about the centre
             box[0, j], box[1, j], box[2, j], box[3, j] = lx - cx, ly - cy, hx - cx, hy - cy
         # the whole path's box about the centre: most circles of a large world are screened once
-        blx, bly, bhx, bhy = box[0, 0], box[1, 0], box[2, 0], box[3, 0]
-        for j in range(1, n_chunks):
-            blx, bly = min(blx, box[0, j]), min(bly, box[1, j])
-            bhx, bhy = max(bhx, box[2, j]), max(bhy, box[3, j])
+        blx, bly, bhx, bhy = _union(box, n_chunks)
         total = 0.0
         for k in range(nc):
             ccx, ccy, g, lim = circles[0, k], circles[1, k], circles[2, k], circles[3, k]
@@ -233,10 +240,7 @@ def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
                             pen = 0.0
                         total += pen
         if npoly:
-            rlx, rly, rhx, rhy = raw[0, 0], raw[1, 0], raw[2, 0], raw[3, 0]
-            for j in range(1, n_chunks):
-                rlx, rly = min(rlx, raw[0, j]), min(rly, raw[1, j])
-                rhx, rhy = max(rhx, raw[2, j]), max(rhy, raw[3, j])
+            rlx, rly, rhx, rhy = _union(raw, n_chunks)
             polygons = 0.0
             for q in range(npoly):
                 lox, loy, hix, hiy = poly_box[0, q], poly_box[1, q], poly_box[2, q], poly_box[3, q]
