@@ -59,9 +59,9 @@ class SeedPlannerOptions:
         The swarm's settings (a dict of its fields is accepted).
     compiled : bool, default True
         Evaluate the swarm's cost and update it in compiled loops (Numba) on worlds without
-        occupancy grids: the same numbers as the NumPy kernels, 3-4 times faster on the seed's
-        worlds. Loading Numba costs about 0.6 s once per process (the first compilation, once per
-        installation, some seconds); ``False`` avoids that in a process that plans only once.
+        occupancy grids: the same numbers as the NumPy kernels, about 3 times faster on the seed's
+        worlds. Loading Numba costs about 0.7 s once per process (the first compilation, once per
+        installation, about 8 s); ``False`` avoids that in a process that plans only once.
     """
 
     curve: str = option("bspline", _CURVE)

@@ -25,8 +25,8 @@ no bit of the result. The kernels live in :class:`SeedCost`, prepared once per w
 
 The swarm's evaluations (:class:`SwarmCost`) run the same arithmetic as one compiled loop
 (:mod:`.cost_kernel`, Numba) on every world without an occupancy grid: bit for bit these NumPy
-kernels' costs, 3-10 times faster (a swarm of the seed's on its worlds: about 30 us an evaluation
-against 140 us), because the NumPy kernels' time is mostly array passes and their temporaries.
+kernels' costs, 3-10 times faster (a swarm of the seed's on its worlds: about 40 us an evaluation
+against 150 us), because the NumPy kernels' time is mostly array passes and their temporaries.
 The NumPy kernels remain the reference (:func:`seed_cost`) and the grids' kernel.
 """
 

@@ -13,7 +13,9 @@ Every float operation is the NumPy kernels' own, in their order, so the cost is 
 - a path's terms are added circle by circle, then polygon by polygon, samples in order, each sum
   starting at 0 (as ``np.bincount`` adds them), and the polygons' sums in turn;
 - a screen skips only pairs whose term is exactly 0 (the box bounds every sample's coordinate
-  difference from below, rounding included), and adding 0 changes no sum.
+  difference from below, rounding included), and adding 0 changes no sum;
+- the bounds term (a sample outside the bounds) is added under NumPy's own condition, the batch's
+  extreme coordinates, NaN included.
 
 Numba compiles without fast-math, so no product is fused into an FMA and no sum is reordered.
 ``tests/test_cost.py`` checks the agreement with the NumPy kernels on circle, polygon and mixed
