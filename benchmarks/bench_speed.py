@@ -14,7 +14,9 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
    and the smallest of those limits at which it reaches the default method's gap on the same
    world and seed (or "not within 5 s");
-3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles;
+3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles:
+   the full graph, the lazy search with its compiled loops (the default) and with the NumPy passes in
+   the same run, and the first call in a fresh process (which loads Numba);
 4. the PSO stage alone (``timings["pso"]``): the default method's where it ran, and the seed
    method's (``pso``, the seed paper's settings), compiled (the default) and with the NumPy kernels
    (``compiled=False``) in the same run, warm and in a fresh process (which loads Numba);
@@ -266,7 +268,22 @@ def rrt_star(args, fams):
     print()
 
 
+def _fresh_oracle_seconds(n: int, compiled: bool) -> float:
+    """The lazy oracle on ``hp.random_scenario(n, seed=0)`` in a fresh interpreter (its first call:
+    with the compiled loops it loads Numba there)."""
+    code = ("import time, hybridplan as hp\n"
+            "from hybridplan.search import oracle\n"
+            "from hybridplan.search.oracle import reach\n"
+            f"reach.COMPILED = {compiled}\n"
+            f"sc = hp.random_scenario({n}, seed=0)\n"
+            "t = time.perf_counter(); oracle.shortest_path(sc); print(time.perf_counter() - t)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
+    return float(proc.stdout.strip().splitlines()[-1])
+
+
 def oracle_alone(args):
+    from hybridplan.search.oracle import reach
+
     rows = []
     for n, target in ((1000, TARGET["oracle 1000"]), (10_000, TARGET["oracle 10000"])):
         t0 = time.perf_counter()
@@ -275,21 +292,34 @@ def oracle_alone(args):
         if gen > 30:
             rows.append([n, "default", f"skipped: the world took {gen:.0f} s to generate", "", ""])
             continue
-        for method in ("full", "lazy"):
+        # the lazy search with its compiled loops (the default) and with the NumPy passes, in turn
+        for method, compiled, label in (("full", True, "`full`"), ("lazy", True, "`lazy` (default)"),
+                                        ("lazy", False, "`lazy`, NumPy passes (`reach.COMPILED = False`)")):
             times, res = [], []
 
             def once():
                 sc = hp.random_scenario(n, seed=0)
-                t = time.perf_counter()
-                res.append(oracle.shortest_path(sc, method=method))
-                times.append(time.perf_counter() - t)
+                reach.COMPILED = compiled
+                try:
+                    t = time.perf_counter()
+                    res.append(oracle.shortest_path(sc, method=method))
+                    times.append(time.perf_counter() - t)
+                finally:
+                    reach.COMPILED = True
 
             _repeat(once, args.repeats, args.budget)
             r = res[0]
-            rows.append([n, f"`{method}`" + (" (default)" if method == "lazy" else ""), _vs(_median(times), target),
+            rows.append([n, label, _vs(_median(times), target),
                          f"{'solved' if r.solved else 'no path'}" + (f", length {r.length:.3f}" if r.solved else ""),
                          len(times)])
+    for compiled in (True, False):
+        fresh = [_fresh_oracle_seconds(1000, compiled) for _ in range(args.cli_runs)]
+        rows.append([1000, "`lazy`, the first call in a fresh process" + (" (loads Numba)" if compiled else
+                                                                          ", NumPy passes"),
+                     _ms(_median(fresh)), "", len(fresh)])
     print("## The exact oracle alone (`hybridplan.search.oracle.shortest_path(hp.random_scenario(n, seed=0))`)\n")
+    print("In worlds with reach bounds (150 disks and more) the lazy search runs its hot loops compiled "
+          "(Numba, `hybridplan.search.oracle.compiled`); the NumPy passes give the same path bit for bit.\n")
     print(_table(["circles", "method", "median time", "result", "runs"], rows))
     print()
 

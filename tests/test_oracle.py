@@ -616,11 +616,13 @@ def _reach_worlds():
     yield mixed_world(1)
 
 
+@pytest.mark.parametrize("compiled", [True, False])
 @pytest.mark.parametrize("k", range(5))
-def test_reach_drops_only_blocked_rows(k, monkeypatch):
+def test_reach_drops_only_blocked_rows(k, compiled, monkeypatch):
     from hybridplan.search.oracle import problem, reach, tables
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)  # bounds on small worlds too (polygon vertex disks)
+    monkeypatch.setattr(reach, "COMPILED", compiled)
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
     rng = np.random.default_rng(k)
@@ -786,13 +788,16 @@ def _every_bin_reach(prob, center, radius, disk, idx):
     return T
 
 
+@pytest.mark.parametrize("compiled", [True, False])
 @pytest.mark.parametrize("k", range(4))
-def test_reach_by_intervals_equals_every_bin(k, monkeypatch):
+def test_reach_by_intervals_equals_every_bin(k, compiled, monkeypatch):
     """The reach tables, built by evaluating each circle on the bins of its direction interval
-    only, equal the tables of the same circles tested on every bin (bit for bit)."""
+    only (compiled loops or NumPy passes), equal the tables of the same circles tested on every
+    bin (bit for bit)."""
     from hybridplan.search.oracle import problem, reach
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    monkeypatch.setattr(reach, "COMPILED", compiled)
     monkeypatch.setattr(reach, "NEAR", (40,))  # one round: the same blockers for both
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
@@ -894,3 +899,75 @@ def test_near_test_of_table_rows_is_exact(k, complete, monkeypatch):
         assert n_free == 0
     else:
         assert n_free > 0 and (np.all(status == 1) if complete else np.any(status < 0))
+
+
+# the compiled loops of crowded worlds (hybridplan.search.oracle.compiled) against the NumPy passes
+
+
+def _both_ways(monkeypatch, fn):
+    """``fn()`` with the compiled loops, then with the NumPy passes."""
+    from hybridplan.search.oracle import reach
+
+    out = []
+    for compiled in (True, False):
+        monkeypatch.setattr(reach, "COMPILED", compiled)
+        out.append(fn())
+    return out
+
+
+def _search_record(sc):
+    res = shortest_path(sc)
+    return res.status, res.length, res.pieces, res.n_nodes, res.n_edges
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_compiled_oracle_finds_the_numpy_path(k, monkeypatch):
+    """The compiled loops give the same search as the NumPy passes: the same pieces, bit for bit,
+    and the same numbers of nodes and edges (so the same tables and tests), also with polygons
+    (reach bounds forced on small mixed worlds)."""
+    from hybridplan.search.oracle import reach
+
+    sc = list(_reach_worlds())[k]
+    if k >= 3:
+        monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    fast, ref = _both_ways(monkeypatch, lambda: _search_record(sc))
+    assert fast == ref
+    assert ref[0] == "solved" and len(ref[2]) > 3  # a real detour, not a straight line
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_compiled_segment_test_is_the_numpy_test(k, monkeypatch):
+    """The compiled segment test (every sub-segment, the end ones only, the inner ones only)
+    answers like the NumPy one on random segments of every length, blocked and free."""
+    from hybridplan.search.oracle import problem
+
+    sc = list(_reach_worlds())[k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    x0, y0, x1, y1 = prob.bounds
+    n = 4000
+    A = rng.uniform([x0, y0], [x1, y1], size=(n, 2))
+    ang = rng.uniform(0, 2 * np.pi, n)
+    length = rng.uniform(0, 0.5 * (x1 - x0), n)
+    B = np.clip(A + length[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1), [x0, y0], [x1, y1])
+    for kw in ({}, {"ends_only": True}, {"ends_done": True}):
+        fast, ref = _both_ways(monkeypatch, lambda: prob.segments_free_batch(A, B, **kw))
+        assert np.array_equal(fast, ref), kw
+        assert 0.05 < ref.mean() < 0.95  # both answers occur
+        if not kw:  # the whole test agrees with brute force over every circle (no polygons here)
+            assert np.array_equal(~fast, _brute_blocked(prob, A, B))
+
+
+@pytest.mark.parametrize("k", range(3))
+def test_compiled_candidate_disks_are_the_numpy_ones(k, monkeypatch):
+    """The compiled candidate disks of a batch of tables are the NumPy passes' pairs."""
+    from hybridplan.search.oracle import problem, reach
+
+    sc = list(_reach_worlds())[k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    disks = np.random.default_rng(k).choice(prob.m, 24, replace=False)
+    C, R = prob.C[disks], prob.R[disks]
+    T = reach.reach_tables(prob, C, R, disks)
+    fast, ref = _both_ways(monkeypatch, lambda: reach.candidate_pairs(prob, T, C, R, disks))
+    assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
+    assert 0 < len(ref[0]) < 0.5 * len(disks) * prob.m  # most far disks are left out

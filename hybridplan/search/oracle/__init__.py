@@ -47,14 +47,20 @@ are built several at a time, for the disks the search is about to expand (:mod:`
 A disk's blocked arcs (O(k) for k overlapping neighbours) are built only when a query first
 touches the disk (:mod:`.blocked_arcs`), so the preparation is a bucket grid and the lazy search
 pays only for the disks near its expanded nodes; the full graph builds them all. Nodes dominated
-along a free arc by an expanded node of the same disk are not expanded. See
-``benchmarks/bench_oracle.py`` for times.
+along a free arc by an expanded node of the same disk are not expanded.
+
+In worlds with reach bounds (:func:`.reach.use_compiled`: at least ``reach.MIN_DISKS`` disks, some
+of them circles) the search's hot loops run compiled (:mod:`.compiled`, Numba): the reach bounds,
+the candidate disks, the near test, the circles' segment test and the expansions' arc sweeps. They
+give the NumPy passes' tables and path bit for bit and take the 1000-circle search from about 350 to
+about 200 ms; smaller worlds never load Numba (``reach.COMPILED = False`` runs the NumPy passes
+everywhere). See ``benchmarks/bench_oracle.py`` and ``benchmarks/bench_speed.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
 :mod:`.problem` (the prepared scenario and its collision tests), :mod:`.polygon_pass` (the
 segment tests against every grown polygon at once), :mod:`.blocked_arcs` (blocked
 arcs, built lazily), :mod:`.reach` (reach bounds), :mod:`.tables` (the lazy search's disk tables),
-:mod:`.full`, :mod:`.lazy`.
+:mod:`.full`, :mod:`.lazy`, :mod:`.compiled` (the hot loops of crowded worlds, compiled).
 
 Numerical tolerance
 -------------------

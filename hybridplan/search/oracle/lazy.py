@@ -37,6 +37,7 @@ import numpy as np
 from operator import itemgetter
 
 from .geometry import _TWO_PI
+from .reach import use_compiled
 from .result import OracleResult, finish
 from .tables import _GOAL, _START, build_tables, reach_active, start_table
 
@@ -137,6 +138,10 @@ class _Lazy:
         states = {}
         tables, fmin = self.tables, self.fmin
         heap = [(float(np.linalg.norm(self.S - G)), 0, _START, 0.0)]
+        # the expansions' arc sweeps and keys as compiled loops in crowded worlds (:mod:`.compiled`)
+        compiled = use_compiled(prob)
+        if compiled:
+            from .compiled import arc_rows
         seq = 1
         while heap:
             f, _, node, g = heapq.heappop(heap)
@@ -147,6 +152,7 @@ class _Lazy:
                 if node == _GOAL:
                     return best, parent
                 disk, theta = info[node]
+                fc = None
                 if disk < 0:
                     t = self.start_table()
                     cost = np.zeros(len(t.theta))
@@ -166,10 +172,18 @@ class _Lazy:
                         if r0 is not None and t.best[r0] <= g and self.prune_dominated:
                             self.n_dominated += 1
                             continue
-                        sweep, ok = self.arc_sweeps(t, disk, theta)
-                        cost = R[disk] * np.abs(sweep)
-                        t.best[ok] = np.minimum(t.best[ok], g + cost[ok])
-                fc = g + cost + t.length + t.h
+                        if compiled:
+                            sweep, cost, fc = np.empty((3, len(t.theta)))
+                            ok = np.empty(len(t.theta), dtype=bool)
+                            rn, ln = self.run_keys(disk, theta)
+                            arc_rows(theta, g, R[disk], rn, ln, t.theta, t.left, t.right, t.beg, t.end,
+                                     t.length, t.h, t.best, sweep, cost, fc, ok)
+                        else:
+                            sweep, ok = self.arc_sweeps(t, disk, theta)
+                            cost = R[disk] * np.abs(sweep)
+                            t.best[ok] = np.minimum(t.best[ok], g + cost[ok])
+                if fc is None:
+                    fc = g + cost + t.length + t.h
                 rows = np.nonzero(ok)[0]
                 order = rows[np.argsort(fc[rows], kind="stable")]
                 st = [t, order, fc[order], sweep, cost, 0]
@@ -204,12 +218,17 @@ class _Lazy:
                         fmin[td] = fn
         return best, None
 
-    def arc_sweeps(self, t, disk, theta):
-        """Signed sweep of the shorter free arc from ``theta`` to each candidate's tangent point."""
+    def run_keys(self, disk, theta):
+        """The positions of the node ``(disk, theta)``'s key among the blocked runs' starts: after
+        those at or before it, and after those before it."""
         prob = self.prob
         key = prob.arc_base(disk) + theta
-        rn = int(np.searchsorted(prob.run_start, key, side="right"))
-        ln = int(np.searchsorted(prob.run_start, key, side="left"))
+        return (int(np.searchsorted(prob.run_start, key, side="right")),
+                int(np.searchsorted(prob.run_start, key, side="left")))
+
+    def arc_sweeps(self, t, disk, theta):
+        """Signed sweep of the shorter free arc from ``theta`` to each candidate's tangent point."""
+        rn, ln = self.run_keys(disk, theta)
         tc = t.theta
         fwd = tc >= theta
         # ccw from the node to the candidate (through 2 pi when the candidate's angle is smaller)

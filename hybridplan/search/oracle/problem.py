@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ...world import point_segment_distance, segments_intersect
+from . import reach
 from .blocked_arcs import ArcRuns
 from .geometry import _KEY, _DiskBuckets, _cross
 from .polygon_pass import PolygonPass
@@ -211,7 +212,15 @@ class _Problem:
         alive = np.ones(n, dtype=bool)
         if n == 0 or (ends_only and not self.ncirc):
             return alive
-        if self.ncirc:
+        if self.ncirc and reach.use_compiled(self):
+            from .compiled import segments_hit
+
+            g = self.buckets
+            grid = np.array([g.x0, g.y0, g.h, g.nx, g.ny], dtype=float)
+            segments_hit(A, B, grid, *g.lists, self._disk_rows(), 1 if ends_only else 2 if ends_done else 0, alive)
+            if ends_only:
+                return alive
+        elif self.ncirc:
             g = self.buckets
             D = B - A
             L = np.sqrt(np.einsum("ij,ij->i", D, D))

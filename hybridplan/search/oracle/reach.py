@@ -48,6 +48,9 @@ NEAR = (24, 96, 384)
 OPEN_MAX = BINS
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
 MIN_DISKS = 150
+#: run the circles' intervals and the candidate disks as compiled loops (:mod:`.compiled`,
+#: Numba: the same bounds, several times faster); False runs the NumPy passes below
+COMPILED = True
 
 
 def _trees(prob):
@@ -59,6 +62,15 @@ def _trees(prob):
         disks = cKDTree(prob.C) if prob.m else None
         tr = prob._reach_trees = (circ, disks)
     return tr
+
+
+_NO_OPEN = np.zeros((0, BINS, 2), dtype=bool)
+
+
+def use_compiled(prob):
+    """Whether ``prob`` runs the compiled loops: :data:`COMPILED`, in a world with reach bounds
+    (at least :data:`MIN_DISKS` disks and some circles; smaller ones never load Numba)."""
+    return COMPILED and prob.m >= MIN_DISKS and prob.ncirc > 0
 
 
 def _bin_dirs():
@@ -104,6 +116,10 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
     m = margin(prob)
     dpsi = _TWO_PI / BINS
     Tf = T.reshape(-1)
+    compiled = use_compiled(prob)
+    if compiled:
+        from .compiled import cover_bins, open_counts
+
     sel = np.arange(nd)
     k_done = 0
     for k_near in NEAR:
@@ -114,14 +130,22 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
             _, idx = circ.query(centers[sel], k=k)
         # a wider round adds only the circles beyond the previous round's
         idx = np.asarray(idx).reshape(len(sel), -1)[:, k_done:]
-        _cover_bins(prob, Tf, centers, radii, disks, np.repeat(sel, idx.shape[1]), idx.reshape(-1), m,
-                    None if k_done == 0 else np.isinf(T))
+        tb, ci, open_ = np.repeat(sel, idx.shape[1]), idx.reshape(-1), None if k_done == 0 else np.isinf(T)
+        if compiled:
+            cover_bins(prob.C, prob.R, prob.eps, centers, radii, disks, tb, ci, m,
+                       _NO_OPEN if open_ is None else open_, open_ is not None, *_bin_dirs(), T)
+        else:
+            _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_)
         k_done = k
         if k >= prob.ncirc:
             break
         # wider rounds only pay when not too many bins are left open (in open space, more blockers
         # close none)
-        n_open = np.isinf(T[sel]).any(axis=2).sum(axis=1)
+        if compiled:
+            n_open = np.empty(len(sel), dtype=np.int64)
+            open_counts(T, sel, n_open)
+        else:
+            n_open = np.isinf(T[sel]).any(axis=2).sum(axis=1)
         sel = sel[(n_open > 0) & (n_open <= OPEN_MAX)]
         if not len(sel):
             break
@@ -228,6 +252,13 @@ def rows_reachable_of(prob, T, a, center, dep, arr):
     the disk at ``center[r]`` (or ``center``) and uses table ``a[r]``."""
     if np.isinf(T).all():
         return np.ones(len(dep), dtype=bool)
+    if use_compiled(prob):
+        from .compiled import rows_within_reach
+
+        out = np.empty(len(dep), dtype=bool)
+        rows_within_reach(T, np.asarray(a, dtype=np.int64), np.asarray(center, dtype=float).reshape(-1, 2),
+                          dep, arr, margin(prob), out)
+        return out
     D = arr - dep
     L = np.hypot(D[:, 0], D[:, 1])
     psi = np.mod(np.arctan2(D[:, 1], D[:, 0]), _TWO_PI)
@@ -268,6 +299,13 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
     if len(disks) == 0 or nd == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
+    if use_compiled(prob):
+        from .compiled import candidate_mask
+
+        keep = np.empty((nd, len(disks)), dtype=bool)
+        candidate_mask(T, np.ascontiguousarray(centers, dtype=float), np.ascontiguousarray(radii, dtype=float),
+                       np.asarray(own, dtype=np.int64), prob.C, prob.R, np.asarray(disks, dtype=np.int64), m, keep)
+        return np.nonzero(keep)
     keep = np.ones((nd, len(disks)), dtype=bool)
     ab = np.nonzero(~np.isinf(T).all(axis=(1, 2)))[0]
     if len(ab):

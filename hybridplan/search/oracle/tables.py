@@ -83,30 +83,15 @@ def _near_test(prob, rows, Cd, near):
         rows["status"] = status
         return _prefilter(prob, rows, np.ones(n, dtype=bool))
     dist, idx = near  # the circles nearest to each table's disk, nearest first
-    K = dist.shape[1]
     a, A, B = rows["a"], rows["A"], rows["B"]
-    ctr = Cd[a]
-    rho = np.maximum(np.hypot(A[:, 0] - ctr[:, 0], A[:, 1] - ctr[:, 1]),
-                     np.hypot(B[:, 0] - ctr[:, 0], B[:, 1] - ctr[:, 1]))
-    bound = rho + float(prob.R[: prob.ncirc].max()) + 1e-9 * prob.scale
-    kr = np.sum(dist[a] < bound[:, None], axis=1)
-    covered = (kr < K) | (K == prob.ncirc)
-    ii = np.nonzero(covered)[0]
-    cnt = kr[ii]
-    own = np.repeat(ii, cnt)
-    col = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    disk = idx[a[own], col]
-    D = B - A
-    L = np.sqrt(np.einsum("ij,ij->i", D, D))
-    sr = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])[own]
-    dr = prob._disk_rows()[disk]
-    wx = dr[:, 0] - sr[:, 0]
-    wy = dr[:, 1] - sr[:, 1]
-    t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
-    qx = wx - t * sr[:, 2]
-    qy = wy - t * sr[:, 3]
-    blocked = np.zeros(n, dtype=bool)
-    blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
+    rmax, pad = float(prob.R[: prob.ncirc].max()), 1e-9 * prob.scale
+    if reach.use_compiled(prob):
+        from .compiled import near_blocked
+
+        covered, blocked = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        near_blocked(a, A, B, Cd, dist, idx, prob._disk_rows(), rmax, pad, prob.ncirc, covered, blocked)
+    else:
+        covered, blocked = _near_blocked(prob, a, A, B, Cd, dist, idx, rmax, pad)
     keep = ~blocked
     unc = keep & ~covered
     # the rows not covered, of the tables where they are few (no polygons): tested now, in one batch
@@ -126,6 +111,35 @@ def _near_test(prob, rows, Cd, near):
         status[covered] = 1
     rows["status"] = status
     return {k: v[keep] for k, v in rows.items()}
+
+
+def _near_blocked(prob, a, A, B, Cd, dist, idx, rmax, pad):
+    """The rows covered by their table's nearest circles, and those of them blocked (NumPy passes;
+    :func:`.compiled.near_blocked` is the same test as compiled loops)."""
+    K = dist.shape[1]
+    ctr = Cd[a]
+    rho = np.maximum(np.hypot(A[:, 0] - ctr[:, 0], A[:, 1] - ctr[:, 1]),
+                     np.hypot(B[:, 0] - ctr[:, 0], B[:, 1] - ctr[:, 1]))
+    bound = rho + rmax + pad
+    kr = np.sum(dist[a] < bound[:, None], axis=1)
+    covered = (kr < K) | (K == prob.ncirc)
+    ii = np.nonzero(covered)[0]
+    cnt = kr[ii]
+    own = np.repeat(ii, cnt)
+    col = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    disk = idx[a[own], col]
+    D = B - A
+    L = np.sqrt(np.einsum("ij,ij->i", D, D))
+    sr = np.column_stack([A, D / np.maximum(L, 1e-300)[:, None], L])[own]
+    dr = prob._disk_rows()[disk]
+    wx = dr[:, 0] - sr[:, 0]
+    wy = dr[:, 1] - sr[:, 1]
+    t = np.clip(wx * sr[:, 2] + wy * sr[:, 3], 0.0, sr[:, 4])
+    qx = wx - t * sr[:, 2]
+    qy = wy - t * sr[:, 3]
+    blocked = np.zeros(len(a), dtype=bool)
+    blocked[own[qx * qx + qy * qy < dr[:, 2]]] = True
+    return covered, blocked
 
 
 def _finish(t, G, n):

@@ -1,0 +1,356 @@
+"""The lazy oracle's hot loops in crowded worlds as compiled code (Numba).
+
+In worlds with reach bounds (:func:`.reach.use_compiled`: a few hundred disks and more) most of a
+lazy search's time was array passes over every (table, circle), (table, disk), (row, circle) and
+(sub-segment, circle) pair, each a dozen NumPy calls on small arrays. These loops do the same work
+per element:
+
+- :func:`cover_bins`: :func:`.reach._cover_bins`, each circle evaluated on the bins of its direction
+  interval (widened by a bin either way against rounding) with the exact cover conditions, the
+  least ``tau + slack`` kept per bin (as ``np.minimum.at`` does); :func:`open_counts` the open bins
+  left after a round;
+- :func:`candidate_mask`: :func:`.reach.candidate_pairs`, the largest reach over a disk's direction
+  cone read by a loop over the cone's bins instead of a sparse table of window maxima (the same
+  maximum), after a screen by the widened eighth of the turn that holds the cone;
+- :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`;
+- :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
+- :func:`segments_hit`: the grown circles' part of :meth:`.problem._Problem.segments_free_batch`;
+- :func:`arc_rows`: :meth:`.lazy._Lazy.arc_sweeps` and an expansion's costs and keys.
+
+They compute the same conditions with the same arithmetic (no fast-math, so no fused products), so
+the tables, the collision answers and the path are the NumPy passes' bit for bit. The directions'
+bins come from ``arcsin`` and ``arctan2``, whose last bit may differ between NumPy's and the C
+library's; they only choose which bins are evaluated or looked at, with bins of margin either way,
+so every bound stays a valid one. ``tests/test_oracle.py`` checks the reach bounds by brute force
+and every loop against the NumPy passes (``reach.COMPILED = False`` runs those).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["cover_bins", "open_counts", "candidate_mask", "rows_within_reach", "near_blocked", "segments_hit",
+           "arc_rows"]
+
+
+@njit(cache=True, nogil=True)
+def _open_sums(open_):
+    """Running counts of the open bins of each table over three turns: ``(3, tables, 3 BINS + 1)``
+    for side 0, side 1 and either side, so that a range of bins is counted in O(1)."""
+    nt, bins = open_.shape[0], open_.shape[1]
+    cum = np.zeros((3, nt, 3 * bins + 1), np.int64)
+    for t in range(nt):
+        for b in range(3 * bins):
+            o0, o1 = open_[t, b % bins, 0], open_[t, b % bins, 1]
+            cum[0, t, b + 1] = cum[0, t, b] + o0
+            cum[1, t, b + 1] = cum[1, t, b] + o1
+            cum[2, t, b + 1] = cum[2, t, b] + (o0 or o1)
+    return cum
+
+
+@njit(cache=True, nogil=True)
+def cover_bins(C, R, eps, centers, radii, disks, tb, ci, m, open_, use_open, cs, sn, T):
+    """Lower the reaches ``T`` ``(tables, BINS, 2)`` by circles ``ci`` of tables ``tb``, in place.
+
+    :func:`.reach._cover_bins`'s conditions: circle ``k`` with threshold ``r = R_k - eps - m`` at
+    distance ``D`` from the table's centre covers bin ``b`` of side ``s`` when ``tau - slack >= m``
+    and ``|s cr - R| < r - slack`` at the bin's centre direction (``cs``, ``sn``), and then bounds its
+    reach by ``tau + slack``. With ``use_open`` only the intervals that meet an open bin of their
+    side (``open_``) are evaluated, after a screen of the circle's whole cone.
+    """
+    bins = T.shape[1]
+    dpsi = 2.0 * math.pi / bins
+    cum = _open_sums(open_) if use_open else np.zeros((3, 0, 0), np.int64)
+    for e in range(len(tb)):
+        t, k = tb[e], ci[e]
+        r = R[k] - eps - m
+        dx = C[k, 0] - centers[t, 0]
+        dy = C[k, 1] - centers[t, 1]
+        D = math.hypot(dx, dy)
+        sl = (0.5 * dpsi) * D
+        rr = r - sl
+        if not (rr > 0 and D > 0 and k != disks[t]):
+            continue
+        rad = radii[t]
+        phi = math.atan2(dy, dx)
+        if use_open:
+            w = math.asin(min(1.0, (rad + rr) / D))
+            lo_b = min(max(int(np.floor((phi - w) / dpsi)) - 2 + bins, 0), 3 * bins)
+            hi_b = min(max(int(np.floor((phi + w) / dpsi)) + 3 + bins, 0), 3 * bins)
+            if cum[2, t, hi_b] - cum[2, t, lo_b] <= 0:
+                continue
+        lo0 = (rad - rr) / D
+        hi0 = (rad + rr) / D
+        for side in range(2):
+            xl, xh = (lo0, hi0) if side == 0 else (-hi0, -lo0)
+            if not (xl < 1.0 and xh > -1.0):
+                continue
+            al = phi + math.asin(min(max(xl, -1.0), 1.0))
+            ah = phi + math.asin(min(max(xh, -1.0), 1.0))
+            b0 = int(np.floor(al / dpsi - 0.5)) - 1
+            b1 = int(np.ceil(ah / dpsi - 0.5)) + 1
+            cnt = min(b1 - b0 + 1, bins)
+            if use_open:
+                lo_b = min(max(b0 + bins, 0), 2 * bins)
+                if cum[side, t, lo_b + cnt] - cum[side, t, lo_b] <= 0:
+                    continue
+            sgn = 1.0 if side == 0 else -1.0
+            for j in range(cnt):
+                b = (b0 + j) % bins
+                c, s_ = cs[b], sn[b]
+                tau = dx * c + dy * s_
+                cr = dx * s_ - dy * c
+                if tau - sl >= m and abs(sgn * cr - rad) < rr:
+                    v = tau + sl
+                    if v < T[t, b, side]:
+                        T[t, b, side] = v
+
+
+@njit(cache=True, nogil=True)
+def candidate_mask(T, centers, radii, own, C, R, disks, m, keep):
+    """:func:`.reach.candidate_pairs`'s mask ``keep`` ``(tables, len(disks))``, filled in place.
+
+    Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach (when no bin
+    is open) or every bin of its direction cone (widened by two bins either way) has a reach below
+    the shortest segment to it; disks that overlap or touch the table's are kept, its own disk is not.
+    """
+    nd, bins = T.shape[0], T.shape[1]
+    nj = len(disks)
+    dpsi = 2.0 * math.pi / bins
+    Rmax = R.max() if len(R) else 0.0
+    Tm = np.empty(bins)
+    sector = bins // 8
+    wide = np.empty(8)
+    for a in range(nd):
+        bounded = False
+        tf = -np.inf
+        for b in range(bins):
+            v = max(T[a, b, 0], T[a, b, 1])
+            Tm[b] = v
+            if v != np.inf:
+                bounded = True
+            if v > tf:
+                tf = v
+        # the largest reach over each eighth of the directions widened by half an eighth either
+        # way: it bounds the cone of every disk whose direction lies in that eighth and whose cone
+        # is narrower than a sixteenth (sin of its half-width at most 0.19: asin(x) <= pi x / 2)
+        for o in range(8):
+            w = -np.inf
+            for b in range(o * sector - sector // 2, (o + 1) * sector + sector // 2):
+                w = max(w, Tm[b % bins])
+            wide[o] = w
+        for j in range(nj):
+            keep[a, j] = disks[j] != own[a]
+        if not bounded:
+            continue
+        rho = math.sqrt(radii[a] * radii[a] + tf * tf) + Rmax + 2 * m if tf != np.inf else np.inf
+        cx, cy = centers[a, 0], centers[a, 1]
+        for j in range(nj):
+            if not keep[a, j]:
+                continue
+            dj = disks[j]
+            dx = C[dj, 0] - cx
+            dy = C[dj, 1] - cy
+            d = math.hypot(dx, dy)
+            if d > rho:
+                keep[a, j] = False
+                continue
+            Rs = radii[a] + R[dj]
+            if not d > Rs * (1 + 1e-9) + m:
+                continue  # overlapping or touching: kept
+            lmin = math.sqrt(max(d * d - Rs * Rs, 0.0)) * (1 - 1e-9)
+            if Rs <= 0.19 * d and lmin >= wide[_eighth(dx, dy)] + 2 * m:
+                keep[a, j] = False  # (every bin of its cone has a smaller reach: no trigonometry)
+                continue
+            phi = math.atan2(dy, dx)
+            al = math.asin(min(1.0, Rs / d)) + 1e-9
+            lo = int(np.floor((phi - al) / dpsi)) - 2 + bins
+            hi = int(np.floor((phi + al) / dpsi)) + 2 + bins
+            if hi - lo + 1 >= bins:
+                continue
+            lo, hi = max(lo, 0), min(hi, 3 * bins - 1)
+            top = -np.inf
+            for b in range(lo, max(hi, lo) + 1):
+                v = Tm[b % bins]
+                if v > top:
+                    top = v
+            keep[a, j] = lmin < top + 2 * m
+
+
+@njit(cache=True, nogil=True)
+def _eighth(dx, dy):
+    """The eighth ``o`` (0-7) of the turn holding the direction ``(dx, dy)``: its angle lies in
+    ``[o, o + 1] pi / 4`` (up to rounding at the ends, which the widened windows absorb)."""
+    if dy >= 0.0:
+        if dx >= 0.0:
+            return 0 if dy <= dx else 1
+        return 2 if dy >= -dx else 3
+    if dx < 0.0:
+        return 4 if -dy <= -dx else 5
+    return 6 if -dy >= dx else 7
+
+
+@njit(cache=True, nogil=True)
+def near_blocked(a, A, B, Cd, dist, idx, disk_rows, rmax, pad, n_circles, covered, blocked):
+    """:func:`.tables._near_test`'s exact test, in place: ``covered[r]`` when every circle that can
+    block row ``r`` (centre within ``max(|A - C|, |B - C|) + rmax + pad`` of its table's centre
+    ``C = Cd[a[r]]``) is among the table's nearest circles ``idx`` (distances ``dist``, sorted), and
+    then ``blocked[r]`` when one of them passes closer to the segment ``[A, B]`` than its threshold
+    (``disk_rows``: centre and squared threshold)."""
+    K = dist.shape[1]
+    for r in range(len(a)):
+        t = a[r]
+        ax, ay, bx, by = A[r, 0], A[r, 1], B[r, 0], B[r, 1]
+        rho = max(math.hypot(ax - Cd[t, 0], ay - Cd[t, 1]), math.hypot(bx - Cd[t, 0], by - Cd[t, 1]))
+        bound = rho + rmax + pad
+        kr = 0
+        for c in range(K):
+            if dist[t, c] < bound:
+                kr += 1
+        covered[r] = kr < K or K == n_circles
+        blocked[r] = False
+        if not covered[r]:
+            continue
+        dx, dy = bx - ax, by - ay
+        L = math.sqrt(dx * dx + dy * dy)
+        inv = max(L, 1e-300)
+        ux, uy = dx / inv, dy / inv
+        for c in range(kr):
+            k = idx[t, c]
+            wx = disk_rows[k, 0] - ax
+            wy = disk_rows[k, 1] - ay
+            s = min(max(wx * ux + wy * uy, 0.0), L)
+            qx = wx - s * ux
+            qy = wy - s * uy
+            if qx * qx + qy * qy < disk_rows[k, 2]:
+                blocked[r] = True
+                break
+
+
+@njit(cache=True, nogil=True)
+def _cell(v, v0, h, n):
+    """:meth:`.geometry._DiskBuckets.cell_xy` of one coordinate."""
+    return int(min(max(np.floor((v - v0) / h), 0), n - 1))
+
+
+@njit(cache=True, nogil=True)
+def segments_hit(A, B, grid, start, items, disk_rows, part, alive):
+    """The grown circles' part of :meth:`.problem._Problem.segments_free_batch`, in place: a segment
+    ``[A[r], B[r]]`` meeting a circle's threshold gets ``alive[r] = False``.
+
+    Each segment is cut into ``floor(L / h) + 1`` sub-segments; each is tested against the circles
+    listed in the (at most 2 x 2) bucket cells of its box (``grid``: ``x0, y0, h, nx, ny``; cell
+    ``c`` lists ``items[start[c]:start[c + 1]]``), with the same point-segment arithmetic as the
+    NumPy test. ``part``: 0 every sub-segment, 1 only the two end ones, 2 only the inner ones.
+    """
+    x0, y0, h = grid[0], grid[1], grid[2]
+    nx, ny = int(grid[3]), int(grid[4])
+    for r in range(len(A)):
+        if not alive[r]:
+            continue
+        ax, ay = A[r, 0], A[r, 1]
+        dx, dy = B[r, 0] - ax, B[r, 1] - ay
+        L = math.sqrt(dx * dx + dy * dy)
+        inv = max(L, 1e-300)
+        ux, uy = dx / inv, dy / inv
+        ns = int(np.floor(L / h)) + 1
+        for k in range(ns):
+            end = k == 0 or k == ns - 1
+            if (part == 1 and not end) or (part == 2 and end):
+                continue
+            f0, f1 = k / ns, (k + 1) / ns
+            px0, py0 = ax + f0 * dx, ay + f0 * dy
+            px1, py1 = ax + f1 * dx, ay + f1 * dy
+            ix0, iy0 = _cell(min(px0, px1), x0, h, nx), _cell(min(py0, py1), y0, h, ny)
+            ix1, iy1 = _cell(max(px0, px1), x0, h, nx), _cell(max(py0, py1), y0, h, ny)
+            hit = False
+            for cx in range(ix0, min(ix1, ix0 + 1) + 1):
+                for cy in range(iy0, min(iy1, iy0 + 1) + 1):
+                    c = cx * ny + cy
+                    for q in range(start[c], start[c + 1]):
+                        k_ = items[q]
+                        wx = disk_rows[k_, 0] - ax
+                        wy = disk_rows[k_, 1] - ay
+                        s = min(max(wx * ux + wy * uy, 0.0), L)
+                        qx = wx - s * ux
+                        qy = wy - s * uy
+                        if qx * qx + qy * qy < disk_rows[k_, 2]:
+                            hit = True
+                            break
+                    if hit:
+                        break
+                if hit:
+                    break
+            if hit:
+                alive[r] = False
+                break
+
+
+@njit(cache=True, nogil=True)
+def arc_rows(theta, g, radius, rn, ln, tc, left, right, beg, end, length, h, best, sweep, cost, fc, ok):
+    """:meth:`.lazy._Lazy.arc_sweeps` and the costs of an expansion, in place, for a node at angle
+    ``theta`` (cost ``g``) on a disk of ``radius``: per row, the signed sweep of the shorter free arc
+    to its tangent point (``ok``: some arc is free), its cost ``radius |sweep|``, the least
+    ``g + cost`` in ``best`` (free arcs only) and the key ``f = g + cost + length + h``.
+
+    ``rn`` / ``ln``: the blocked runs starting after / from the node's key; a row's ``left`` /
+    ``right`` those of its tangent point's, ``beg`` / ``end`` the disk's first and last run.
+    """
+    two_pi = 2.0 * math.pi
+    for i in range(len(tc)):
+        t = tc[i]
+        if t >= theta:
+            ccw_ok = left[i] == rn
+            ccw = t - theta
+        else:
+            ccw_ok = rn == end and left[i] == beg
+            ccw = t + two_pi - theta
+        if theta >= t:
+            cw_ok = ln == right[i]
+            cw = theta - t
+        else:
+            cw_ok = right[i] == end and ln == beg
+            cw = theta + two_pi - t
+        s = ccw if ccw_ok and (not cw_ok or ccw <= cw) else -cw
+        c = radius * abs(s)
+        sweep[i] = s
+        cost[i] = c
+        ok[i] = ccw_ok or cw_ok
+        if ok[i]:
+            best[i] = min(best[i], g + c)
+        fc[i] = g + c + length[i] + h[i]
+
+
+@njit(cache=True, nogil=True)
+def rows_within_reach(T, a, center, dep, arr, m, out):
+    """:func:`.reach.rows_reachable_of`, in place: ``out[r]`` when segment ``dep[r] -> arr[r]``
+    (tangent to the disk at ``center[r]``, or at ``center[0]`` when one is given) is shorter than the
+    largest reach of its direction's bin and the two next to it, in table ``T[a[r]]``, plus ``m``."""
+    bins = T.shape[1]
+    two_pi = 2.0 * math.pi
+    one = center.shape[0] == 1
+    for r in range(len(a)):
+        c = 0 if one else r
+        dx, dy = arr[r, 0] - dep[r, 0], arr[r, 1] - dep[r, 1]
+        L = math.hypot(dx, dy)
+        psi = math.atan2(dy, dx) % two_pi
+        b = min(int(psi / (two_pi / bins)), bins - 1)
+        nx, ny = dep[r, 0] - center[c, 0], dep[r, 1] - center[c, 1]
+        side = 0 if nx * dy - ny * dx >= 0.0 else 1
+        t = a[r]
+        tw = max(max(T[t, b, side], T[t, (b - 1) % bins, side]), T[t, (b + 1) % bins, side])
+        out[r] = L < tw + m
+
+
+@njit(cache=True, nogil=True)
+def open_counts(T, sel, out):
+    """``out[i]``: the number of bins of table ``sel[i]`` of ``T`` with an infinite reach on some side."""
+    for i in range(len(sel)):
+        n = 0
+        for b in range(T.shape[1]):
+            if T[sel[i], b, 0] == np.inf or T[sel[i], b, 1] == np.inf:
+                n += 1
+        out[i] = n
