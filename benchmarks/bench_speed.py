@@ -355,8 +355,10 @@ def pso_stage(args, fams):
         rows.append([f"default method's PSO stage, {f.label} (ran in {f.pso_ran} of {f.runs} plans)",
                      _vs(_median(f.pso), TARGET["pso"]), ""])
     print("## The PSO stage alone (`result.timings[\"pso\"]`)\n")
-    print("The swarm's cost and update run as compiled loops (Numba) by default; the last column runs the "
-          "NumPy kernels (`options={\"compiled\": False}`), which give the same swarm bit for bit.\n")
+    print("The swarm runs as compiled loops (Numba) by default: a global-best swarm with no callback or time "
+          "limit runs all its iterations in one compiled call (`hybridplan.search.pso_step.gbest_loop`). The last "
+          "column runs the NumPy kernels and the Python loop (`options={\"compiled\": False}`), which give the "
+          "same swarm bit for bit.\n")
     print(_table(["what", "median PSO time (compiled, default)", "NumPy kernels"], rows))
     print()
 

@@ -938,7 +938,8 @@ def test_compiled_oracle_finds_the_numpy_path(k, monkeypatch):
 @pytest.mark.parametrize("k", range(3))
 def test_compiled_segment_test_is_the_numpy_test(k, monkeypatch):
     """The compiled segment test (every sub-segment, the end ones only, the inner ones only)
-    answers like the NumPy one on random segments of every length, blocked and free."""
+    answers like the NumPy one on random segments of every length, blocked and free; so does the
+    compiled point test."""
     from hybridplan.search.oracle import problem
 
     sc = list(_reach_worlds())[k]
@@ -956,6 +957,10 @@ def test_compiled_segment_test_is_the_numpy_test(k, monkeypatch):
         assert 0.05 < ref.mean() < 0.95  # both answers occur
         if not kw:  # the whole test agrees with brute force over every circle (no polygons here)
             assert np.array_equal(~fast, _brute_blocked(prob, A, B))
+    # the point test too (points inside, outside and beyond the bounds)
+    P = rng.uniform([x0 - 1, y0 - 1], [x1 + 1, y1 + 1], size=(n, 2))
+    fast, ref = _both_ways(monkeypatch, lambda: prob.points_blocked(P))
+    assert np.array_equal(fast, ref) and 0.05 < ref.mean() < 0.95
 
 
 @pytest.mark.parametrize("k", range(3))

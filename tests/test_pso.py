@@ -456,3 +456,63 @@ def test_pso_on_world_with_polygons_and_clearance():
         c = np.array([[7.5, 8.0, 0.6]])
         assert _seg_circle_distance(path, c).min() >= scen.clearance
     assert n_feasible >= 2
+
+
+@pytest.mark.parametrize("stop", [{}, {"stall_iterations": 4}, {"target_cost": "first-best"}])
+def test_one_compiled_loop_is_the_python_loop(stop, monkeypatch):
+    # with a compiled seed cost and no callback, the global-best swarm runs in one compiled loop
+    # (pso_step.gbest_loop): the same swarm, bests, history, stop and evaluations as the Python
+    # loop, and the generator left where the Python loop leaves it, also when the swarm stops early
+    from hybridplan.curves import curve_family
+    from hybridplan.search import pso_step
+    from hybridplan.search.cost import SwarmCost
+
+    scen = hp.family_scenario("nonconvex", 1)  # circles and nonconvex polygons
+    fam = curve_family("bspline", 5, 3)
+    f = SwarmCost(scen.world, fam.sample_matrix(100), scen.start, scen.goal, 0.05, 100.0)
+    x0, y0, x1, y1 = scen.world.bounds
+    lo, hi = np.tile([x0, y0], 3), np.tile([x1, y1], 3)
+    opts = {k: v for k, v in stop.items() if k != "target_cost"}
+    if "target_cost" in stop:  # a target met part-way: the best cost after 10 iterations
+        first = pso(f, lo, hi, PSOOptions(max_iter=10), rng=np.random.default_rng(3))
+        opts["target_cost"] = first.fun
+    calls = []
+    real = pso_step.gbest_loop
+    monkeypatch.setattr(pso_step, "gbest_loop", lambda *a: calls.append(1) or real(*a))
+    runs = []
+    for compiled in (True, False):
+        f.compiled = compiled  # False: the NumPy kernels and the Python loop
+        rng = np.random.default_rng(3)
+        out = pso(f, lo, hi, PSOOptions(**opts), rng=rng, compiled=compiled)
+        runs.append((out, rng.random(4)))
+    (a, ra), (b, rb) = runs
+    assert calls == [1]
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.personal_best_x, b.personal_best_x)
+    np.testing.assert_array_equal(a.personal_best_f, b.personal_best_f)
+    assert a.fun == b.fun and a.best_cost_history == b.best_cost_history
+    assert (a.nit, a.nfev, a.stop_reason) == (b.nit, b.nfev, b.stop_reason)
+    np.testing.assert_array_equal(ra, rb)
+    expected = {"stall_iterations": "stall", "target_cost": "target_cost"}.get(next(iter(stop), None), "max_iter")
+    assert a.stop_reason == expected and (a.nit < 100) == (expected != "max_iter")
+
+
+def test_swarm_samples_are_summed_in_a_fixed_order():
+    # on worlds without grids SwarmCost.samples sums the free points' terms in turn, then the ends'
+    # share (no matrix product, whose order and fused multiply-adds depend on the BLAS build)
+    from hybridplan.curves import curve_family
+    from hybridplan.search.cost import SwarmCost
+
+    scen = load_builtin("seed-env2")
+    S = curve_family("bspline", 6, 3).sample_matrix(60)
+    f = SwarmCost(scen.world, S, scen.start, scen.goal, 0.0, 100.0)
+    x = np.random.default_rng(0).uniform(0, 20, (7, 8))
+    xy = f.samples(x)
+    for p in range(7):
+        for i in range(60):
+            for c in range(2):
+                s = x[p, c] * S[i, 1]
+                for k in range(1, 4):
+                    s = s + x[p, 2 * k + c] * S[i, k + 1]
+                s = s + (S[i, 0] * scen.start[c] + S[i, 5] * scen.goal[c])
+                assert xy[c, p, i] == s

@@ -404,12 +404,10 @@ class SwarmCost(SeedCost):
         super().__init__(world, s.shape[0], clearance, beta)
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
         self.n_free = s.shape[1] - 2
-        # samples = S @ [start, free..., goal]: the fixed ends are a constant offset, and the whole
-        # swarm's samples come out of one (stacked) matrix product
-        self.free_t = np.ascontiguousarray(s[:, 1:-1].T)
-        self.base = (np.outer(s[:, 0], start) + np.outer(s[:, -1], goal)).T[:, None, :].copy()
+        # samples = S @ [start, free..., goal]: the fixed ends are a constant offset
+        self.free_t = np.ascontiguousarray(s[:, 1:-1].T)                    # (n_free, n_samples)
+        self.base = np.ascontiguousarray((np.outer(s[:, 0], start) + np.outer(s[:, -1], goal)).T)
         self._bases: dict[int, np.ndarray] = {}
-        self._products: dict[int, np.ndarray] = {}
         c = self.chunk
         rows = s.reshape(-1, c, s.shape[1])                 # (n_chunks, chunk, n_points)
         frac = np.linspace(0.0, 1.0, c)[None, :, None] if c > 1 else np.zeros((1, 1, 1))
@@ -431,30 +429,43 @@ class SwarmCost(SeedCost):
                         if self.n_polygons else (np.zeros((7, 1, 0)), np.zeros((6, 0))))
             params = np.array([*self.bounds, *self.centre.reshape(2), self.clearance,
                                self.m * self.n_obstacles, self.beta, self.size])
-            self._kernel_tables = (np.ascontiguousarray(self.base[:, 0]), self.chunk, circles, *polygons, params)
+            self._kernel_tables = (self.free_t, self.base, self.chunk, circles, *polygons, params)
+
+    def loop_tables(self, n: int):
+        """The cost operands of :func:`.pso_step.gbest_loop` for a swarm of ``n`` (the kernel's
+        tables and its output array), or None when the kernel is not compiled."""
+        return (*self._kernel_tables, np.empty((3, n))) if self.compiled else None
 
     def samples(self, x: np.ndarray) -> np.ndarray:
-        """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``."""
-        xy = x.reshape(len(x), self.n_free, 2).transpose(2, 0, 1) @ self.free_t
+        """Samples ``(2, n_particles, n_samples)`` (x, then y) of particles ``x`` ``(n, 2 * n_free)``.
+
+        On worlds without occupancy grids each sample is summed in a fixed order, the free points'
+        terms in turn and then the ends' share, with no fused multiply-add: the same bits on every
+        machine and in the compiled kernel (a matrix product's order and fusing depend on the BLAS
+        build and the CPU). Grids, which have no compiled kernel, take one matrix product (faster).
+        """
+        p = np.asarray(x, dtype=float).reshape(len(x), self.n_free, 2).transpose(2, 0, 1)   # (2, n, n_free)
         # the offset at the swarm's full size (one per batch size): adding a broadcast row per
         # particle costs several times more
         base = self._bases.get(len(x))
         if base is None:
-            base = self._bases[len(x)] = np.repeat(self.base, len(x), axis=1)
+            base = self._bases[len(x)] = np.repeat(self.base[:, None, :], len(x), axis=1)
+        if not self.n_free:
+            return base.copy()
+        if self.grids:
+            xy = p @ self.free_t
+        else:
+            xy = p[:, :, 0, None] * self.free_t[0]
+            for k in range(1, self.n_free):
+                xy += p[:, :, k, None] * self.free_t[k]
         xy += base
         return xy
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Cost of particles ``x`` ``(n_particles, 2 * n_free)``, shape ``(n_particles,)``."""
         if self.compiled:
-            # the free points' share of the samples into a work array reused by every call of
-            # this batch size; the kernel adds the ends' share (the same sum as samples())
-            prod = self._products.get(len(x))
-            if prod is None:
-                prod = self._products[len(x)] = np.empty((2, len(x), self.m))
-            np.matmul(x.reshape(len(x), self.n_free, 2).transpose(2, 0, 1), self.free_t, out=prod)
             out = np.empty((3, len(x)))
-            self._kernel(prod, *self._kernel_tables, out)
+            self._kernel(np.ascontiguousarray(x, dtype=float), *self._kernel_tables, out)
             return out[0]
         xy = self.samples(x)
         if not self.balls_needed:

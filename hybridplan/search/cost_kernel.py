@@ -8,6 +8,8 @@ exact terms of their samples.
 
 Every float operation is the NumPy kernels' own, in their order, so the cost is bit-identical:
 
+- the samples are summed as :meth:`~.cost.SwarmCost.samples` sums them on these worlds: the free
+  points' terms in turn, then the ends' share (a fixed order, unlike a matrix product's);
 - the length is NumPy's pairwise sum of the step lengths (the algorithm of ``np.add.reduce`` along
   a contiguous axis: 8 accumulators up to 128 terms, halves above);
 - a path's terms are added circle by circle, then polygon by polygon, samples in order, each sum
@@ -152,11 +154,12 @@ def _polygon_term(px, py, table, q, n_edges, clearance, depth):
 
 
 @njit(cache=True, nogil=True)
-def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
-    """Seed cost of paths ``prod + base``: ``out`` ``(3, batch)`` gets cost, length, violation.
+def swarm_cost(x, free_t, base, chunk, circles, poly_table, poly_box, params, out):
+    """Seed cost of a swarm's paths: ``out`` ``(3, batch)`` gets cost, length, violation.
 
-    The samples of path ``p`` are ``prod[:, p] + base`` (``(2, batch, m)`` and ``(2, m)``: the
-    free points' and the fixed ends' shares, added as :meth:`~.cost.SwarmCost.samples` adds them).
+    The paths are :meth:`~.cost.SwarmCost.samples` of particles ``x`` ``(batch, 2 * n_free)``,
+    summed in the same fixed order: ``free_t`` ``(n_free, m)`` holds the free points' sample weights
+    and ``base`` ``(2, m)`` the fixed ends' share of the samples.
 
     ``circles`` ``(4, n_circles)``: centres about the world's centre, radii grown by the clearance
     and the squared screen radius (grown radius squared plus slack). ``poly_table``
@@ -165,7 +168,7 @@ def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
     ``params``: the bounds (4), the world's centre (2), the clearance, ``m`` times the obstacle
     count (0: no obstacle), ``beta`` and the world's diagonal.
     """
-    nb, m = prod.shape[1], prod.shape[2]
+    nb, nf, m = x.shape[0], free_t.shape[0], free_t.shape[1]
     n_chunks = m // chunk
     nc, npoly = circles.shape[1], poly_box.shape[1]
     x0, y0, x1, y1, cx, cy = params[0], params[1], params[2], params[3], params[4], params[5]
@@ -181,9 +184,23 @@ def swarm_cost(prod, base, chunk, circles, poly_table, poly_box, params, out):
     raw = np.empty((4, n_chunks))      # raw coordinates: polygons
     xs, ys = np.empty(m), np.empty(m)
     for p in range(nb):
-        for i in range(m):
-            xs[i] = prod[0, p, i] + base[0, i]
-            ys[i] = prod[1, p, i] + base[1, i]
+        # the samples, as SwarmCost.samples sums them: the free points' terms in turn, then the ends
+        if nf:
+            px, py = x[p, 0], x[p, 1]
+            for i in range(m):
+                xs[i] = px * free_t[0, i]
+                ys[i] = py * free_t[0, i]
+            for k in range(1, nf):
+                px, py = x[p, 2 * k], x[p, 2 * k + 1]
+                for i in range(m):
+                    xs[i] = xs[i] + px * free_t[k, i]
+                    ys[i] = ys[i] + py * free_t[k, i]
+            for i in range(m):
+                xs[i] = xs[i] + base[0, i]
+                ys[i] = ys[i] + base[1, i]
+        else:
+            xs[:] = base[0]
+            ys[:] = base[1]
         for i in range(m - 1):
             dx = xs[i + 1] - xs[i]
             dy = ys[i + 1] - ys[i]

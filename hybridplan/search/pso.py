@@ -132,7 +132,10 @@ def pso(
     compiled : bool, default False
         Run the update in compiled loops (:mod:`.pso_step`, Numba): the same numbers, several
         times faster on the seed's swarm. Worth it where the objective is cheap enough for the
-        update to show (a compiled one); it loads Numba.
+        update to show (a compiled one); it loads Numba. With an objective that hands over its
+        compiled kernel (``fun.loop_tables(n)``, as a compiled :class:`~.cost.SwarmCost` does), a
+        global-best swarm without ``deadline`` or ``callback`` runs all its iterations in one
+        compiled loop (:func:`.pso_step.gbest_loop`).
     """
     lower = np.asarray(lower, dtype=float)
     upper = np.asarray(upper, dtype=float)
@@ -171,9 +174,14 @@ def pso(
     coef = np.empty((2, n, dim))
     coef[0], coef[1] = options.c1, options.c2
     if compiled:
-        from .pso_step import keep_best, move
+        from .pso_step import gbest_loop, keep_best, move
 
         box = (vmax, lower, upper)
+        tables = fun.loop_tables(n) if hasattr(fun, "loop_tables") else None
+        if tables is not None and not dms and callback is None and deadline is None:
+            # a compiled seed cost and nothing to call between the iterations: all of them in one
+            # compiled loop (the same swarm, bit for bit)
+            return _one_loop(gbest_loop, x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng)
     lower, upper, vmax = (np.tile(b, (n, 1)) for b in (lower, upper, vmax))
     neg_vmax = -vmax
     social_stale = True        # attractors[1] does not hold the global best
@@ -238,6 +246,28 @@ def pso(
             reason = "time_limit"
             break
     return PSOOutcome(gbest_x, gbest_f, it, nfev, pbest_x, pbest_f, history, reason)
+
+
+def _one_loop(gbest_loop, x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng) -> PSOOutcome:
+    """The iterations of :func:`pso` as :func:`.pso_step.gbest_loop`, from the first swarm's state.
+
+    Every iteration's random numbers are drawn first (the numbers of one draw per iteration); when
+    the swarm stops early the generator is set back and advanced by the draws it used, so it is left
+    as the Python loop leaves it."""
+    n, dim = x.shape
+    state = rng.bit_generator.state
+    draws = rng.random((options.max_iter, 2, n, dim))
+    history = np.empty(options.max_iter)
+    gbest_x = gbest_x.copy()
+    target = -np.inf if options.target_cost is None else float(options.target_cost)
+    it, reason, gbest_f = gbest_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, draws, options.c1, options.c2,
+                                     options.inertia, options.inertia_damping, *box, target,
+                                     options.stall_iterations or 0, *tables, history)
+    if it < options.max_iter:
+        rng.bit_generator.state = state
+        rng.random((it, 2, n, dim))
+    return PSOOutcome(gbest_x, float(gbest_f), it, n * (it + 1), attractors[0], pbest_f, history[:it].tolist(),
+                      ("max_iter", "target_cost", "stall")[reason])
 
 
 def _costs(fun, x: np.ndarray) -> np.ndarray:

@@ -14,7 +14,8 @@ per element:
   maximum), after a screen by the widened eighth of the turn that holds the cone;
 - :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`;
 - :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
-- :func:`segments_hit`: the grown circles' part of :meth:`.problem._Problem.segments_free_batch`;
+- :func:`segments_hit` and :func:`points_in_circles`: the grown circles' part of
+  :meth:`.problem._Problem.segments_free_batch` and :meth:`.problem._Problem.points_blocked`;
 - :func:`arc_rows`: :meth:`.lazy._Lazy.arc_sweeps` and an expansion's costs and keys.
 
 They compute the same conditions with the same arithmetic (no fast-math, so no fused products), so
@@ -33,7 +34,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["cover_bins", "open_counts", "candidate_mask", "rows_within_reach", "near_blocked", "segments_hit",
-           "arc_rows"]
+           "points_in_circles", "arc_rows"]
 
 
 @njit(cache=True, nogil=True)
@@ -354,3 +355,22 @@ def open_counts(T, sel, out):
             if T[sel[i], b, 0] == np.inf or T[sel[i], b, 1] == np.inf:
                 n += 1
         out[i] = n
+
+
+@njit(cache=True, nogil=True)
+def points_in_circles(pts, grid, start, items, C, R, eps, bad):
+    """The grown circles' part of :meth:`.problem._Problem.points_blocked`, in place: a point
+    closer than ``R - eps`` to the centre of a circle listed in its bucket cell gets ``bad``."""
+    x0, y0, h = grid[0], grid[1], grid[2]
+    nx, ny = int(grid[3]), int(grid[4])
+    for r in range(len(pts)):
+        if bad[r]:
+            continue
+        px, py = pts[r, 0], pts[r, 1]
+        c = _cell(px, x0, h, nx) * ny + _cell(py, y0, h, ny)
+        for q in range(start[c], start[c + 1]):
+            k = items[q]
+            dx, dy = px - C[k, 0], py - C[k, 1]
+            if math.sqrt(dx * dx + dy * dy) < R[k] - eps:
+                bad[r] = True
+                break

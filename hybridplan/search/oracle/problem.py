@@ -84,7 +84,11 @@ class _Problem:
         x0, y0, x1, y1 = self.bounds
         e = self.eps
         bad = (pts[:, 0] < x0 - e) | (pts[:, 0] > x1 + e) | (pts[:, 1] < y0 - e) | (pts[:, 1] > y1 + e)
-        if self.ncirc and len(pts):
+        if self.ncirc and len(pts) and reach.use_compiled(self):
+            from .compiled import points_in_circles
+
+            points_in_circles(pts, self._grid_row(), *self.buckets.lists, self.C, self.R, e, bad)
+        elif self.ncirc and len(pts):
             ix, iy = self.buckets.cell_xy(pts)
             if self.ncirc <= DENSE and len(pts) * self.ncirc <= DENSE_PAIRS:
                 d = np.linalg.norm(pts[:, None, :] - self.C[None, : self.ncirc], axis=2)
@@ -215,9 +219,8 @@ class _Problem:
         if self.ncirc and reach.use_compiled(self):
             from .compiled import segments_hit
 
-            g = self.buckets
-            grid = np.array([g.x0, g.y0, g.h, g.nx, g.ny], dtype=float)
-            segments_hit(A, B, grid, *g.lists, self._disk_rows(), 1 if ends_only else 2 if ends_done else 0, alive)
+            segments_hit(A, B, self._grid_row(), *self.buckets.lists, self._disk_rows(),
+                         1 if ends_only else 2 if ends_done else 0, alive)
             if ends_only:
                 return alive
         elif self.ncirc:
@@ -245,6 +248,11 @@ class _Problem:
                 self._subsegments_hit(A, D, ns, seg_rows, disk_rows, owner, kk, alive)
         self._polygon_pass(A, B, alive)
         return alive
+
+    def _grid_row(self):
+        """The circles' bucket grid for the compiled loops: ``(x0, y0, h, nx, ny)``."""
+        g = self.buckets
+        return np.array([g.x0, g.y0, g.h, g.nx, g.ny], dtype=float)
 
     def _disk_rows(self):
         rows = getattr(self, "_disk_rows_cache", None)

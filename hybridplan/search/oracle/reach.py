@@ -48,8 +48,9 @@ NEAR = (24, 96, 384)
 OPEN_MAX = BINS
 #: with fewer disks than this a table is built whole (the bounds would cost more than they save)
 MIN_DISKS = 150
-#: run the circles' intervals and the candidate disks as compiled loops (:mod:`.compiled`,
-#: Numba: the same bounds, several times faster); False runs the NumPy passes below
+#: in worlds with reach bounds, run the lazy search's hot loops compiled (:mod:`.compiled`, Numba:
+#: these bounds, the tables' tests and the arc sweeps, bit for bit the NumPy passes and several
+#: times faster); False runs the NumPy passes everywhere
 COMPILED = True
 
 
