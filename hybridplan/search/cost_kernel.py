@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["swarm_cost"]
+__all__ = ["swarm_cost", "swarm_cost_into", "work_arrays"]
 
 
 @njit(cache=True, nogil=True)
@@ -168,21 +168,31 @@ def swarm_cost(x, free_t, base, chunk, circles, poly_table, poly_box, params, ou
     ``params``: the bounds (4), the world's centre (2), the clearance, ``m`` times the obstacle
     count (0: no obstacle), ``beta`` and the world's diagonal.
     """
+    swarm_cost_into(x, free_t, base, chunk, circles, poly_table, poly_box, params, out,
+                    work_arrays(x.shape[0], free_t.shape[1], chunk))
+
+
+@njit(cache=True, nogil=True)
+def work_arrays(nb, m, chunk):
+    """The work arrays of :func:`swarm_cost_into` for ``nb`` paths of ``m`` samples in chunks of
+    ``chunk`` (a loop that evaluates many swarms allocates them once)."""
+    n_chunks = m // chunk
+    return (np.empty(max(m - 1, 1)), np.empty(m), np.empty(nb), np.empty(nb, np.bool_), np.empty(m),
+            np.empty(m), np.empty((4, n_chunks)), np.empty((4, n_chunks)), np.empty(m), np.empty(m))
+
+
+@njit(cache=True, nogil=True)
+def swarm_cost_into(x, free_t, base, chunk, circles, poly_table, poly_box, params, out, work):
+    """:func:`swarm_cost` with its work arrays given (:func:`work_arrays`)."""
     nb, nf, m = x.shape[0], free_t.shape[0], free_t.shape[1]
     n_chunks = m // chunk
     nc, npoly = circles.shape[1], poly_box.shape[1]
     x0, y0, x1, y1, cx, cy = params[0], params[1], params[2], params[3], params[4], params[5]
     clearance, per_path, beta = params[6], params[7], params[8]
     bounds_scale = 0.01 * params[9]
-    steps = np.empty(max(m - 1, 1))
-    far = np.empty(m)
-    bounds_term = np.empty(nb)
-    has_term = np.empty(nb, np.bool_)
+    # box: the chunks' samples about the centre (circles), raw: in raw coordinates (polygons)
+    steps, far, bounds_term, has_term, rx, ry, box, raw, xs, ys = work
     nan_x = nan_y = out_x = out_y = False
-    rx, ry = np.empty(m), np.empty(m)
-    box = np.empty((4, n_chunks))      # about the centre: circles
-    raw = np.empty((4, n_chunks))      # raw coordinates: polygons
-    xs, ys = np.empty(m), np.empty(m)
     for p in range(nb):
         # the samples, as SwarmCost.samples sums them: the free points' terms in turn, then the ends
         if nf:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .cost_kernel import swarm_cost
+from .cost_kernel import swarm_cost_into, work_arrays
 
 __all__ = ["move", "keep_best", "gbest_loop"]
 
@@ -85,6 +85,7 @@ def gbest_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, draws, c1, c2, w, da
     reason 0 is the iteration limit, 1 the target cost, 2 the stall.
     """
     n, dim = x.shape
+    work = work_arrays(n, free_t.shape[1], chunk)
     stale = True
     stall = 0
     it = 0
@@ -95,7 +96,7 @@ def gbest_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, draws, c1, c2, w, da
                     attractors[1, i, k] = gbest_x[k]
             stale = False
         move(x, v, attractors, draws[it - 1], c1, c2, w, vmax, lower, upper)
-        swarm_cost(x, free_t, base, chunk, circles, poly_table, poly_box, params, out)
+        swarm_cost_into(x, free_t, base, chunk, circles, poly_table, poly_box, params, out, work)
         f = out[0]
         for i in range(n):
             if f[i] != f[i]:

@@ -52,9 +52,9 @@ along a free arc by an expanded node of the same disk are not expanded.
 In worlds with reach bounds (:func:`.reach.use_compiled`: at least ``reach.MIN_DISKS`` disks, some
 of them circles) the search's hot loops run compiled (:mod:`.compiled`, Numba): the reach bounds,
 the candidate disks, the near test, the circles' segment test and the expansions' arc sweeps. They
-give the NumPy passes' tables and path bit for bit and take the 1000-circle search from about 350 to
-about 200 ms; smaller worlds never load Numba (``reach.COMPILED = False`` runs the NumPy passes
-everywhere). See ``benchmarks/bench_oracle.py`` and ``benchmarks/bench_speed.py`` for times.
+give the NumPy passes' tables and path bit for bit and make the search at 300 to 1000 circles 1.7 to
+2.4 times faster warm (the first call in a process pays Numba's load, about 0.5 s); smaller worlds
+never load Numba (``reach.COMPILED = False`` runs the NumPy passes everywhere). See ``benchmarks/bench_oracle.py`` and ``benchmarks/bench_speed.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
 :mod:`.problem` (the prepared scenario and its collision tests), :mod:`.polygon_pass` (the
