@@ -220,15 +220,21 @@ def near_blocked(a, A, B, Cd, dist, idx, disk_rows, rmax, pad, n_circles, covere
         inv = max(L, 1e-300)
         ux, uy = dx / inv, dy / inv
         for c in range(kr):
-            k = idx[t, c]
-            wx = disk_rows[k, 0] - ax
-            wy = disk_rows[k, 1] - ay
-            s = min(max(wx * ux + wy * uy, 0.0), L)
-            qx = wx - s * ux
-            qy = wy - s * uy
-            if qx * qx + qy * qy < disk_rows[k, 2]:
+            if _within(disk_rows, idx[t, c], ax, ay, ux, uy, L):
                 blocked[r] = True
                 break
+
+
+@njit(cache=True, nogil=True)
+def _within(disk_rows, k, ax, ay, ux, uy, L):
+    """Whether the segment from ``(ax, ay)`` along the unit ``(ux, uy)`` for ``L`` passes closer
+    to circle ``k``'s centre than its threshold (``disk_rows[k]``: centre, squared threshold)."""
+    wx = disk_rows[k, 0] - ax
+    wy = disk_rows[k, 1] - ay
+    s = min(max(wx * ux + wy * uy, 0.0), L)
+    qx = wx - s * ux
+    qy = wy - s * uy
+    return qx * qx + qy * qy < disk_rows[k, 2]
 
 
 @njit(cache=True, nogil=True)
@@ -272,13 +278,7 @@ def segments_hit(A, B, grid, start, items, disk_rows, part, alive):
                 for cy in range(iy0, min(iy1, iy0 + 1) + 1):
                     c = cx * ny + cy
                     for q in range(start[c], start[c + 1]):
-                        k_ = items[q]
-                        wx = disk_rows[k_, 0] - ax
-                        wy = disk_rows[k_, 1] - ay
-                        s = min(max(wx * ux + wy * uy, 0.0), L)
-                        qx = wx - s * ux
-                        qy = wy - s * uy
-                        if qx * qx + qy * qy < disk_rows[k_, 2]:
+                        if _within(disk_rows, items[q], ax, ay, ux, uy, L):
                             hit = True
                             break
                     if hit:
