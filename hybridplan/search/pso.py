@@ -174,14 +174,14 @@ def pso(
     coef = np.empty((2, n, dim))
     coef[0], coef[1] = options.c1, options.c2
     if compiled:
-        from .pso_step import gbest_loop, keep_best, move
+        from .pso_step import keep_best, move
 
         box = (vmax, lower, upper)
         tables = fun.loop_tables(n) if hasattr(fun, "loop_tables") else None
         if tables is not None and not dms and callback is None and deadline is None:
             # a compiled seed cost and nothing to call between the iterations: all of them in one
             # compiled loop (the same swarm, bit for bit)
-            return _one_loop(gbest_loop, x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng)
+            return _one_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng)
     lower, upper, vmax = (np.tile(b, (n, 1)) for b in (lower, upper, vmax))
     neg_vmax = -vmax
     social_stale = True        # attractors[1] does not hold the global best
@@ -248,12 +248,14 @@ def pso(
     return PSOOutcome(gbest_x, gbest_f, it, nfev, pbest_x, pbest_f, history, reason)
 
 
-def _one_loop(gbest_loop, x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng) -> PSOOutcome:
+def _one_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng) -> PSOOutcome:
     """The iterations of :func:`pso` as :func:`.pso_step.gbest_loop`, from the first swarm's state.
 
     Every iteration's random numbers are drawn first (the numbers of one draw per iteration); when
     the swarm stops early the generator is set back and advanced by the draws it used, so it is left
     as the Python loop leaves it."""
+    from .pso_step import gbest_loop
+
     n, dim = x.shape
     state = rng.bit_generator.state
     draws = rng.random((options.max_iter, 2, n, dim))
