@@ -159,6 +159,12 @@ def pso(
     global_from = options.max_iter - int(round(options.dms_global_fraction * options.max_iter)) if dms else 0
     groups = _regroup(rng, n, options.dms_swarm_size) if dms else None
 
+    tables = fun.loop_tables(n) if compiled and hasattr(fun, "loop_tables") else None
+    if tables is not None and not dms and callback is None and deadline is None:
+        # a compiled seed cost and nothing to call between the iterations: all of them in one
+        # compiled loop (the same swarm, bit for bit)
+        return _one_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, options, (vmax, lower, upper), tables, rng)
+
     w = options.inertia
     stall = 0
     reason = "max_iter"
@@ -177,11 +183,6 @@ def pso(
         from .pso_step import keep_best, move
 
         box = (vmax, lower, upper)
-        tables = fun.loop_tables(n) if hasattr(fun, "loop_tables") else None
-        if tables is not None and not dms and callback is None and deadline is None:
-            # a compiled seed cost and nothing to call between the iterations: all of them in one
-            # compiled loop (the same swarm, bit for bit)
-            return _one_loop(x, v, attractors, pbest_f, gbest_x, gbest_f, options, box, tables, rng)
     lower, upper, vmax = (np.tile(b, (n, 1)) for b in (lower, upper, vmax))
     neg_vmax = -vmax
     social_stale = True        # attractors[1] does not hold the global best

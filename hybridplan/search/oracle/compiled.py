@@ -273,21 +273,23 @@ def segments_hit(A, B, grid, start, items, disk_rows, part, alive):
             px1, py1 = ax + f1 * dx, ay + f1 * dy
             ix0, iy0 = _cell(min(px0, px1), x0, h, nx), _cell(min(py0, py1), y0, h, ny)
             ix1, iy1 = _cell(max(px0, px1), x0, h, nx), _cell(max(py0, py1), y0, h, ny)
-            hit = False
-            for cx in range(ix0, min(ix1, ix0 + 1) + 1):
-                for cy in range(iy0, min(iy1, iy0 + 1) + 1):
-                    c = cx * ny + cy
-                    for q in range(start[c], start[c + 1]):
-                        if _within(disk_rows, items[q], ax, ay, ux, uy, L):
-                            hit = True
-                            break
-                    if hit:
-                        break
-                if hit:
-                    break
-            if hit:
+            if _cells_hit(ix0, iy0, min(ix1, ix0 + 1), min(iy1, iy0 + 1), ny, start, items, disk_rows,
+                          ax, ay, ux, uy, L):
                 alive[r] = False
                 break
+
+
+@njit(cache=True, nogil=True)
+def _cells_hit(ix0, iy0, ix1, iy1, ny, start, items, disk_rows, ax, ay, ux, uy, L):
+    """Whether a circle listed in a cell of the block ``ix0 .. ix1`` by ``iy0 .. iy1`` passes within
+    its threshold of the segment (:func:`_within`)."""
+    for cx in range(ix0, ix1 + 1):
+        for cy in range(iy0, iy1 + 1):
+            c = cx * ny + cy
+            for q in range(start[c], start[c + 1]):
+                if _within(disk_rows, items[q], ax, ay, ux, uy, L):
+                    return True
+    return False
 
 
 @njit(cache=True, nogil=True)

@@ -250,9 +250,12 @@ class _Problem:
         return alive
 
     def _grid_row(self):
-        """The circles' bucket grid for the compiled loops: ``(x0, y0, h, nx, ny)``."""
-        g = self.buckets
-        return np.array([g.x0, g.y0, g.h, g.nx, g.ny], dtype=float)
+        """The circles' bucket grid for the compiled loops: ``(x0, y0, h, nx, ny)`` (built once)."""
+        row = getattr(self, "_grid_row_cache", None)
+        if row is None:
+            g = self.buckets
+            row = self._grid_row_cache = np.array([g.x0, g.y0, g.h, g.nx, g.ny], dtype=float)
+        return row
 
     def _disk_rows(self):
         rows = getattr(self, "_disk_rows_cache", None)
