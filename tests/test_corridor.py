@@ -555,6 +555,72 @@ def _check_iterates(sc, route, opts, at_least):
     np.testing.assert_array_equal(prev, final.curve.control_points)
 
 
+@pytest.mark.parametrize("share", [0.0, 0.5, 0.9, 1.0])
+def test_length_model_qp_is_the_minimiser_of_its_quadratic(share):
+    """With no active row, the QP's answer is the stationary point of the length model
+    ``sum w_i (|d_i|^2 - a_i (u_i . d_i)^2 + 2 a_i d0_i . d_i) + weight sum |second differences|^2
+    + PROX |P - P0|^2``, written here term by term; its gradient and Hessian are taken by central
+    differences (exact for a quadratic), not from the QP's own assembly."""
+    from hybridplan.search.corridor_qp import PROX, solve_corridor_qp
+
+    rng = np.random.default_rng(3)
+    n, weight = 11, 0.01
+    p0 = np.cumsum(rng.uniform(0.02, 0.08, (n, 2)) * [1.0, 0.6], axis=0) - 0.2
+    p0[4] = p0[3]                                     # a zero-length segment keeps the majoriser
+    d0 = np.diff(p0, axis=0)
+    seg = np.linalg.norm(d0, axis=1)
+    w = rng.uniform(0.5, 2.0, n - 1)
+    a = np.where(seg > 0, share, 0.0)
+    u = d0 / np.where(seg > 0, seg, 1.0)[:, None]
+
+    def model(x):
+        p = x.reshape(-1, 2)
+        d = np.diff(p, axis=0)
+        d2 = np.diff(p, n=2, axis=0)
+        along = np.sum(u * d, axis=1)
+        return float(np.sum(w * (np.sum(d * d, axis=1) - a * along ** 2 + 2 * a * np.sum(d0 * d, axis=1)))
+                     + weight * np.sum(d2 * d2) + PROX * np.sum((p - p0) ** 2))
+
+    free = np.arange(2, 2 * n - 2)                    # the ends are held
+    x0, m, h = p0.ravel(), len(free), 1.0
+    grad, hess = np.zeros(m), np.zeros((m, m))
+    for i, fi in enumerate(free):
+        e = np.zeros(2 * n)
+        e[fi] = h
+        grad[i] = (model(x0 + e) - model(x0 - e)) / (2 * h)
+        for j, fj in enumerate(free):
+            f = np.zeros(2 * n)
+            f[fj] = h
+            hess[i, j] = (model(x0 + e + f) - model(x0 + e - f) - model(x0 - e + f) + model(x0 - e - f)) / (4 * h * h)
+    want = x0.copy()
+    want[free] -= np.linalg.solve(hess, grad)
+    bez = bezier_matrices(clamped_uniform_knots(n, 3), 3)
+    n_spans = len(bez)
+    normals = np.tile([1.0, 0.0], (n_spans, 1, 1))    # x >= -10: a real row, never active
+    offsets = np.full((n_spans, 1), -10.0)
+    box = np.full((n, 2), 10.0)
+    got, ok, status = solve_corridor_qp(p0, bez, normals, offsets, -box, box, weight=weight, seg_weights=w,
+                                        seg_along=a)
+    assert ok, status
+    np.testing.assert_allclose(got.ravel(), want, rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(got[[0, -1]], p0[[0, -1]])
+
+
+@pytest.mark.parametrize("kind,seed", [("rect-passages", 1), pytest.param("slit", 2, marks=pytest.mark.slow)])
+def test_newton_share_slides_the_points_in_fewer_iterations(kind, seed):
+    """Where the route wraps obstacles the majoriser (``newton_share=0``) holds the points back and
+    needs dozens of QPs; the default model reaches a curve no longer in under half as many, and
+    both are feasible and exact at the ends."""
+    sc, orc, route = scene(kind, seed, 1.0)
+    slow = corridor_refine(sc, route, CorridorOptions(newton_share=0.0))
+    fast = refined(kind, seed, 1.0)
+    assert slow.status == fast.status == "converged"
+    assert 2 * fast.iterations <= slow.iterations, (fast.iterations, slow.iterations)
+    slow_length = dense_check(sc, slow.curve, what="majoriser")
+    fast_length = dense_check(sc, fast.curve, what="default")
+    assert orc.length * (1 - 1e-6) <= fast_length <= slow_length
+
+
 @pytest.mark.parametrize("solver", ["daqp", "highs"])
 @pytest.mark.parametrize("kind,seed,scale", [("builtin", "seed-env1", 1.0), ("slit", 1, 1.0)], ids=["seed-env1", "slit-1"])
 def test_other_qp_backends_are_feasible_too(solver, kind, seed, scale):

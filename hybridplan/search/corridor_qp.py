@@ -8,6 +8,10 @@
 ``P_0`` and ``P_{n-1}`` fixed (start and goal). The control polygon's energy is minimised by evenly
 spaced points on the shortest polygon, and a clamped B-spline is never longer than its control
 polygon, so the objective shortens the curve; ``w`` adds a little bending energy for smoothness.
+The length objective of the refinement reweights the first sum by the current segments
+(``seg_weights``) and lowers each segment's curvature along its own direction (``seg_along``):
+a quadratic model of the polygon's length between the majoriser of iteratively reweighted least
+squares and Newton's model.
 (``M_s`` maps span ``s``'s control points to its Bezier points). Each span has exactly ``k``
 half-planes, each binding all its Bezier points (unused planes are ``0 >= -1``), so the sparsity
 depends only on ``(n, k, p)`` and its structure is built once per shape and reused.
@@ -127,15 +131,28 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
     hslot[fixed_idx] = np.arange(len(fixed))
     held_pos = 2 * hslot[point[held]] + coord[held]     # position in the held points' coordinates
     entry_col = np.repeat(np.arange(2 * len(free)), np.diff(indptr))   # column of each entry, CSC order
+    # the same band with both coordinates coupled (x-y entries too), for energies whose segment
+    # terms are not isotropic: each entry's place in the isotropic band (``-1`` off the diagonal
+    # blocks' diagonals) and in the (n, 3, 2, 2) band of 2 x 2 blocks (``-1`` two points apart)
+    qa, qb = np.repeat(fa, 4), np.repeat(fb, 4)
+    qx, qy = np.tile([0, 0, 1, 1], len(fa)), np.tile([0, 1, 0, 1], len(fa))
+    qr, qc = 2 * qa + qx, 2 * qb + qy
+    q_perm = np.lexsort((qr, qc))
+    step = free[qb] - free[qa]
+    q_iso = np.where(qx == qy, 5 * free[qa] + 2 + step, -1)[q_perm]
+    q_blk = np.where(np.abs(step) <= 1, ((3 * free[qa] + 1 + step) * 2 + qx) * 2 + qy, -1)[q_perm]
+    q_prox = (2.0 * PROX * (qr == qc))[q_perm]
     out = dict(order=order, indices=rows[order].astype(np.int32), indptr=indptr.astype(np.int32),
                entry_col=entry_col, n_rows=n_spans * k * p1, free=free, fixed=fixed_idx,
                h_free=h_free, g_block=g_block, g_at=gr * len(fixed) + gc, g_band=5 * free[gr] + 2 + fixed_idx[gc] - free[gr],
                held=held, held_rows=rows[held], held_pos=held_pos,
                h_band=h_band, h_prox=h_prox, h_indices=hr[h_perm].astype(np.int32),
-               h_indptr=h_indptr.astype(np.int32), h_shape=h_free.shape)
+               h_indptr=h_indptr.astype(np.int32), h_shape=h_free.shape,
+               q_iso=q_iso, q_blk=q_blk, q_prox=q_prox, q_indices=qr[q_perm].astype(np.int32),
+               q_indptr=np.searchsorted(qc[q_perm], np.arange(2 * len(free) + 1)).astype(np.int32))
     # read-only, except the index arrays handed to PIQP as they are (its bindings want writeable ones)
     for key in ("order", "entry_col", "free", "fixed", "g_block", "g_at", "g_band", "held", "held_rows",
-                "held_pos", "h_band", "h_prox"):
+                "held_pos", "h_band", "h_prox", "q_iso", "q_blk", "q_prox"):
         out[key].flags.writeable = False
     return out
 
@@ -172,7 +189,39 @@ def _second_difference_band(n: int) -> np.ndarray:
     return out
 
 
-def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
+def _differences_transposed(v: np.ndarray) -> np.ndarray:
+    """``D1^T v`` for per-segment vectors ``v`` (n - 1, 2): the first differences' transpose."""
+    out = np.zeros((len(v) + 1, 2))
+    out[:-1] -= v
+    out[1:] += v
+    return out
+
+
+def _along_terms(ctrl: np.ndarray, seg_w: np.ndarray, seg_along: np.ndarray, fixed_idx: np.ndarray):
+    """The terms ``- sum_i w_i a_i (u_i . d_i)^2 + 2 sum_i w_i a_i d0_i . d_i`` of the length model
+    (``d_i = P_{i+1} - P_i``, ``d0_i`` its current value, ``u_i`` its direction): the Hessian's
+    ``(n, 3, 2, 2)`` band of 2 x 2 blocks (block ``(r, r + j - 1)`` at ``[r, j]``) and the linear
+    term (n, 2), the held points' share included."""
+    d0 = np.diff(ctrl, axis=0)
+    length = np.linalg.norm(d0, axis=1)
+    u = d0 / np.where(length > 0.0, length, 1.0)[:, None]
+    wa = seg_w * np.where(length > 0.0, seg_along, 0.0)
+    g = wa[:, None, None] * (u[:, :, None] * u[:, None, :])
+    blk = np.zeros((len(ctrl), 3, 2, 2))
+    blk[:-1, 1] -= g
+    blk[1:, 1] -= g
+    blk[:-1, 2] += g
+    blk[1:, 0] += g
+    held = np.zeros_like(ctrl)
+    held[fixed_idx] = ctrl[fixed_idx]
+    dh = np.diff(held, axis=0)
+    # the gradient of the linear term, and the held points' share of the quadratic one
+    lin = _differences_transposed(2.0 * wa[:, None] * d0
+                                  - 2.0 * wa[:, None] * u * np.sum(u * dh, axis=1)[:, None])
+    return blk, lin
+
+
+def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None, seg_along=None):
     import piqp
     import scipy.sparse as sp
 
@@ -182,11 +231,19 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
     st = _structure(n, n_spans, k, p1 - 1, float(weight), fixed)
     free, fixed_idx = st["free"], st["fixed"]
     h_free, g_block = st["h_free"], st["g_block"]
+    lin = None
     if seg_w is not None:
         # the reweighted energy's Hessian and held block, gathered from its band into the cached patterns
         band = _weighted_band(n, weight, seg_w).ravel()
-        h_free = sp.csc_matrix((2.0 * band[st["h_band"]] + st["h_prox"], st["h_indices"], st["h_indptr"]),
-                               shape=st["h_shape"])
+        if seg_along is not None and np.any(seg_along > 0.0):
+            blk, lin = _along_terms(ctrl, seg_w, seg_along, fixed_idx)
+            blk = np.append(blk.ravel(), 0.0)        # index -1: no block entry
+            iso = np.append(band, 0.0)
+            h_free = sp.csc_matrix((2.0 * (iso[st["q_iso"]] + blk[st["q_blk"]]) + st["q_prox"], st["q_indices"],
+                                    st["q_indptr"]), shape=st["h_shape"])
+        else:
+            h_free = sp.csc_matrix((2.0 * band[st["h_band"]] + st["h_prox"], st["h_indices"], st["h_indptr"]),
+                                   shape=st["h_shape"])
         g_block = np.zeros(st["g_block"].shape)
         g_block.flat[st["g_at"]] = band[st["g_band"]]
     vals = np.einsum("sjd,sri->sjrid", normals, bezier).ravel()
@@ -207,7 +264,10 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
         a_free = sp.csc_matrix((vals[st["order"][kept]], new_row[st["indices"][kept]], indptr),
                                shape=(int(new_row[-1]) + 1, n_cols))
         rhs = rhs[real]
-    g = (2.0 * (g_block @ ctrl_fixed) - 2.0 * PROX * ctrl[free]).reshape(-1)
+    g = 2.0 * (g_block @ ctrl_fixed) - 2.0 * PROX * ctrl[free]
+    if lin is not None:
+        g = g + lin[free]
+    g = g.reshape(-1)
     solver = piqp.SparseSolver()
     solver.settings.verbose = False
     # the variables run along the curve, so the KKT system is banded: PIQP's multistage
@@ -228,7 +288,8 @@ def _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_w=None):
 
 def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
                       lo: np.ndarray, hi: np.ndarray, *, tighten: float = 0.0, weight: float = 0.0,
-                      solver: str = "piqp", hold: tuple = (), seg_weights: np.ndarray | None = None
+                      solver: str = "piqp", hold: tuple = (), seg_weights: np.ndarray | None = None,
+                      seg_along: np.ndarray | None = None
                       ) -> tuple[np.ndarray, bool, str]:
     """One QP solve.
 
@@ -254,6 +315,15 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
         ``w_i = 1 / |P_{i+1} - P_i|`` of the current points the energy majorises the polygon's
         length, so repeated solves shorten the length itself (iteratively reweighted least
         squares) instead of also evening out the spacing.
+    seg_along : ndarray (n - 1,) in [0, 1], optional
+        With ``seg_weights``: lowers segment ``i``'s curvature along its own direction ``u_i`` by
+        the fraction ``a_i``, the term ``w_i |d_i|^2`` becoming
+        ``w_i (|d_i|^2 - a_i (u_i . d_i)^2 + 2 a_i d0_i . d_i)`` (``d0_i`` the current segment: the
+        same value and gradient there). ``a_i = 0`` is the majoriser above; ``a_i = 1`` with
+        ``w_i = 1 / |d0_i|`` is Newton's model of the length, whose curvature along a segment is
+        zero (the length does not bend when a segment stretches). Between the two, a step moves
+        points along the curve, where the majoriser's curvature holds them back, in a few solves
+        instead of dozens.
 
     Returns
     -------
@@ -268,7 +338,7 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
     lba = _row_bounds(offsets, p1, tighten).reshape(-1)
     fixed = tuple(sorted({0, n - 1, *(int(i) % n for i in hold)}))
     if solver == "piqp":
-        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_weights)
+        return _solve_piqp(ctrl, bezier, normals, lba, lo, hi, weight, fixed, seg_weights, seg_along)
     import casadi as ca
 
     with _LOCK:
