@@ -8,13 +8,14 @@
 ``P_0`` and ``P_{n-1}`` fixed (start and goal). The control polygon's energy is minimised by evenly
 spaced points on the shortest polygon, and a clamped B-spline is never longer than its control
 polygon, so the objective shortens the curve; ``w`` adds a little bending energy for smoothness.
+(``M_s`` maps span ``s``'s control points to its Bezier points). Each span has exactly ``k``
+half-planes, each binding all its Bezier points (unused planes are ``0 >= -1``), so the sparsity
+depends only on ``(n, k, p)`` and its structure is built once per shape and reused.
+
 The length objective of the refinement reweights the first sum by the current segments
 (``seg_weights``) and lowers each segment's curvature along its own direction (``seg_along``):
 a quadratic model of the polygon's length between the majoriser of iteratively reweighted least
 squares and Newton's model.
-(``M_s`` maps span ``s``'s control points to its Bezier points). Each span has exactly ``k``
-half-planes, each binding all its Bezier points (unused planes are ``0 >= -1``), so the sparsity
-depends only on ``(n, k, p)`` and its structure is built once per shape and reused.
 
 Solvers: PIQP (a sparse proximal interior-point method, the default: the problem is banded, and
 its sparse factorisation takes about 3 ms where the dense active-set solvers take 30-50 ms at 120
@@ -319,9 +320,9 @@ def solve_corridor_qp(ctrl: np.ndarray, bezier: np.ndarray, normals: np.ndarray,
         With ``seg_weights``: lowers segment ``i``'s curvature along its own direction ``u_i`` by
         the fraction ``a_i``, the term ``w_i |d_i|^2`` becoming
         ``w_i (|d_i|^2 - a_i (u_i . d_i)^2 + 2 a_i d0_i . d_i)`` (``d0_i`` the current segment: the
-        same value and gradient there). ``a_i = 0`` is the majoriser above; ``a_i = 1`` with
-        ``w_i = 1 / |d0_i|`` is Newton's model of the length, whose curvature along a segment is
-        zero (the length does not bend when a segment stretches). Between the two, a step moves
+        same gradient there). ``a_i = 0`` is the majoriser above; ``a_i = 1`` with
+        ``w_i = 1 / |d0_i|`` is twice Newton's model of the length, whose curvature along a segment
+        is zero (stretching a straight segment changes its length linearly). Between the two, a step moves
         points along the curve, where the majoriser's curvature holds them back, in a few solves
         instead of dozens.
 
