@@ -186,3 +186,55 @@ def test_line_screen_on_scattered_rectangles(clearance, monkeypatch):
     prob._polygon_pass(A, B, a_new)
     np.testing.assert_array_equal(a_new, a_old)
     assert 0 < np.count_nonzero(a_new) < len(A)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_indexed_box_pairs_are_the_dense_table(seed, monkeypatch):
+    """`box_pairs` through its k-d tree gives exactly the pairs, in the order, of the dense table:
+    random boxes of mixed sizes, points (zero-size boxes), and boxes that touch exactly."""
+    from hybridplan.search.oracle import geometry
+
+    rng = np.random.default_rng(seed)
+    n, p = int(rng.integers(1, 2500)), int(rng.integers(1, 1500))
+    ql = rng.uniform(0, 100, (n, 2))
+    qh = ql + rng.uniform(0, [0.0, 1.0, 30.0][seed % 3], (n, 2))
+    bl = rng.uniform(0, 100, (p, 2))
+    bh = bl + rng.exponential([0.5, 5.0][seed % 2], (p, 2))
+    m = min(n, p) // 2
+    bl[:m] = qh[:m]                                   # corners on corners
+    bh[m: 2 * m, 0] = ql[m: 2 * m, 0]                 # edges on edges
+    dense = np.nonzero((qh[:, None, 0] >= bl[None, :, 0]) & (qh[:, None, 1] >= bl[None, :, 1])
+                       & (ql[:, None, 0] <= bh[None, :, 0]) & (ql[:, None, 1] <= bh[None, :, 1]))
+    monkeypatch.setattr(geometry, "DENSE_BOX_PAIRS", 0)
+    i, k = geometry.box_pairs(ql, qh, bl, bh)
+    assert len(dense[0]) > 0
+    np.testing.assert_array_equal(i, dense[0])
+    np.testing.assert_array_equal(k, dense[1])
+
+
+@pytest.mark.parametrize("clearance", [0.0, 0.05])
+@pytest.mark.parametrize("method", ["lazy", "full"])
+def test_oracle_with_indexed_boxes_is_the_dense_oracle(clearance, method, monkeypatch):
+    """The oracle's point tests and blocked arcs screen (point, polygon) and (disk, polygon) pairs
+    through `box_pairs`: with the k-d tree forced on, the same path piece for piece, and the same
+    graph, as with the dense tables (a grid of touching rectangles, a wall with a door, and
+    random rectangles)."""
+    from hybridplan.search.oracle import geometry, shortest_path
+
+    rng = np.random.default_rng(11)
+    polys = [Polygon(((x, y), (x + 1.0, y), (x + 1.0, y + 1.0), (x, y + 1.0)))
+             for x in (4.0, 5.0, 6.0) for y in (4.0, 5.0, 6.0)]            # touching squares
+    polys += [Polygon(((10.0, 0.0), (10.5, 0.0), (10.5, 9.0), (10.0, 9.0))),
+              Polygon(((10.0, 9.8), (10.5, 9.8), (10.5, 20.0), (10.0, 20.0)))]   # a door at y = 9..9.8
+    for _ in range(40):
+        x, y = rng.uniform(12.0, 19.0), rng.uniform(0.5, 19.0)
+        w, h = rng.uniform(0.1, 0.6, 2)
+        polys.append(Polygon(((x, y), (x + w, y), (x + w, y + h), (x, y + h))))
+    sc = Scenario("boxes", World((0.0, 0.0, 20.0, 20.0), tuple(polys)), (1.0, 1.0), (19.5, 19.5),
+                  clearance=clearance)
+    dense = shortest_path(sc, method=method)
+    monkeypatch.setattr(geometry, "DENSE_BOX_PAIRS", 0)
+    tree = shortest_path(sc, method=method)
+    assert dense.status == "solved"
+    assert tree.pieces == dense.pieces
+    assert (tree.n_nodes, tree.n_edges) == (dense.n_nodes, dense.n_edges)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .geometry import _KEY, _TWO_PI, _circle_segment_angles, _unit
+from .geometry import _KEY, _TWO_PI, _circle_segment_angles, _unit, box_pairs
 
 #: with at most this many positive-radius disks, the crossing disks are found among all of them
 #: (one broadcast) instead of by a k-d tree query
@@ -159,9 +159,8 @@ class ArcRuns:
         # meets, all (disk, edge) pairs at once; own vertex disks: the edge normals
         if prob.polys:
             box, sa, sb, pe, n_out, n_in = self._polygon_data()
-            near = (np.all(C[:, None, :] + R[:, None, None] >= box[None, :, :2], axis=2)
-                    & np.all(C[:, None, :] - R[:, None, None] <= box[None, :, 2:], axis=2))
-            ii, ee = np.nonzero(near[:, pe])
+            ii, kk = box_pairs(C - R[:, None], C + R[:, None], box[:, :2], box[:, 2:])
+            ii, ee = _edges_of(ii, kk, pe)
             if len(ii):
                 (w1, w2), (g1, g2) = _circle_segment_angles(C[ii], R[ii], sa[ee], sb[ee])
                 idx_list += [ii[w1[0]], ii[w2[0]]]
@@ -211,3 +210,18 @@ class ArcRuns:
         covered[d_s[keep & (s <= -1.0) & (en >= _TWO_PI + 1.0)]] = True
         base = slots[d_s[keep]] * _KEY
         return np.sort(base + s[keep]), np.sort(base + en[keep]), covered
+
+
+def _edges_of(disk, poly, pe):
+    """The ``(disk, edge)`` pairs of the ``(disk, polygon)`` pairs, an edge ``e`` belonging to polygon
+    ``pe[e]``, in row-major order (disk, then edge): what ``np.nonzero(near[:, pe])`` gives for the
+    dense ``(disks, polygons)`` table ``near`` of those pairs."""
+    by_poly = np.argsort(pe, kind="stable")
+    counts = np.bincount(pe)
+    first = np.cumsum(counts) - counts
+    n = counts[poly]
+    d = np.repeat(disk, n)
+    at = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    e = by_poly[np.repeat(first[poly], n) + at]
+    order = np.lexsort((e, d))
+    return d[order], e[order]

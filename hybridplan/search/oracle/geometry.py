@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from itertools import chain
 
 import numpy as np
 
@@ -163,3 +164,38 @@ def _bitangents(C, R, I, J):
     return P, Q, dI, dJ, tI, tJ
 
 
+
+
+#: at most this many (query, box) comparisons are made as one dense table (:func:`box_pairs`)
+DENSE_BOX_PAIRS = 1 << 18
+
+
+def box_pairs(ql, qh, bl, bh):
+    """Every query box ``[ql[i], qh[i]]`` and target box ``[bl[k], bh[k]]`` (``(n, 2)`` and ``(P, 2)``
+    corners) that meet, ``qh >= bl`` and ``ql <= bh`` in both coordinates (closed boxes), as index
+    arrays ``(i, k)`` in row-major order: what ``np.nonzero`` of the dense ``(n, P)`` table gives.
+
+    Up to :data:`DENSE_BOX_PAIRS` comparisons the table is built as it is; beyond, a k-d tree of the
+    query boxes' centres gives, for each target box, the queries whose bounding circles can meet its
+    own (a superset, with slack for rounding), and only those pairs are compared, with the same
+    comparisons. Either way the pairs are the same.
+    """
+    n, p = len(ql), len(bl)
+    if n * p <= DENSE_BOX_PAIRS:
+        near = ((qh[:, None, 0] >= bl[None, :, 0]) & (qh[:, None, 1] >= bl[None, :, 1])
+                & (ql[:, None, 0] <= bh[None, :, 0]) & (ql[:, None, 1] <= bh[None, :, 1]))
+        return np.nonzero(near)
+    from scipy.spatial import cKDTree
+
+    qc, tc = 0.5 * (ql + qh), 0.5 * (bl + bh)
+    rq = 0.5 * np.hypot(qh[:, 0] - ql[:, 0], qh[:, 1] - ql[:, 1])
+    rt = 0.5 * np.hypot(bh[:, 0] - bl[:, 0], bh[:, 1] - bl[:, 1])
+    mag = max(float(np.max(np.abs(qc))), float(np.max(np.abs(tc))), float(rq.max()), float(rt.max()))
+    hits = cKDTree(qc).query_ball_point(tc, rt + float(rq.max()) + 1e-9 * mag, return_sorted=False)
+    lens = np.fromiter(map(len, hits), dtype=np.int64, count=p)
+    k = np.repeat(np.arange(p), lens)
+    i = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=int(lens.sum()))
+    keep = ((qh[i, 0] >= bl[k, 0]) & (qh[i, 1] >= bl[k, 1]) & (ql[i, 0] <= bh[k, 0]) & (ql[i, 1] <= bh[k, 1]))
+    i, k = i[keep], k[keep]
+    order = np.lexsort((k, i))
+    return i[order], k[order]

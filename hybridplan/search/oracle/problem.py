@@ -9,7 +9,7 @@ import numpy as np
 from ...world import point_segment_distance, segments_intersect
 from . import reach
 from .blocked_arcs import ArcRuns
-from .geometry import _KEY, _DiskBuckets, _cross
+from .geometry import _KEY, _DiskBuckets, _cross, box_pairs
 from .polygon_pass import PolygonPass
 
 #: with at most this many circles, and at most ``DENSE_PAIRS`` (query, circle) pairs, the point and
@@ -103,8 +103,10 @@ class _Problem:
             # every (point, polygon) pair in a grown box at once; the world's polygon table gives
             # each pair Polygon.signed_distance's value, bit for bit
             box = self.poly_pass.box
-            i, k = np.nonzero(~bad[:, None] & (pts[:, :1] >= box[0]) & (pts[:, 1:] >= box[1])
-                              & (pts[:, :1] <= box[2]) & (pts[:, 1:] <= box[3]))
+            live = np.flatnonzero(~bad)
+            q = pts[live]
+            i, k = box_pairs(q, q, box[:2].T, box[2:].T)
+            i = live[i]
             if len(i):
                 sd = self._world_polygons.point_signed(pts[i], k)
                 bad[i[sd < self.cp - e]] = True
