@@ -31,7 +31,8 @@ tangent point lies on a covered part of its disk are dropped at once (each disk'
 computed first), and the rest are tested against the grown circles by marching from both ends
 through a uniform bucket grid of the circles, one cell-sized sub-segment per step, so that a blocked
 segment is usually rejected after testing a few nearby circles. Polygons are then tested exactly,
-only against the segments that reach their bounding box.
+only against the segments that reach their bounding box; the points and disks that may meet a
+polygon are found the same way, through its grown box (by a k-d tree when there are many of both).
 
 The lazy solver builds a disk's candidate segments only when A* (heuristic: the straight distance
 to the goal) first expands a node on that disk, and collision-tests them in order of their A* key,

@@ -164,8 +164,6 @@ def _bitangents(C, R, I, J):
     return P, Q, dI, dJ, tI, tJ
 
 
-
-
 #: at most this many (query, box) comparisons are made as one dense table (:func:`box_pairs`)
 DENSE_BOX_PAIRS = 1 << 18
 
