@@ -134,7 +134,9 @@ def _structure(n: int, n_spans: int, k: int, degree: int, weight: float, fixed: 
     entry_col = np.repeat(np.arange(2 * len(free)), np.diff(indptr))   # column of each entry, CSC order
     # the same band with both coordinates coupled (x-y entries too), for energies whose segment
     # terms are not isotropic: each entry's place in the isotropic band (``-1`` off the diagonal
-    # blocks' diagonals) and in the (n, 3, 2, 2) band of 2 x 2 blocks (``-1`` two points apart)
+    # blocks' diagonals) and in the (n, 3, 2, 2) band of 2 x 2 blocks (``-1`` two points apart).
+    # Isotropic energies keep the narrower pattern above (with the coupled one and zero blocks the
+    # same answers took 7 % longer)
     qa, qb = np.repeat(fa, 4), np.repeat(fb, 4)
     qx, qy = np.tile([0, 0, 1, 1], len(fa)), np.tile([0, 1, 0, 1], len(fa))
     qr, qc = 2 * qa + qx, 2 * qb + qy

@@ -52,8 +52,9 @@ class ArcRuns:
 
     def _polygon_data(self):
         """The polygons' grown boxes ``(P, 4)``, their offset edges ``sa -> sb`` (both sides of every
-        edge when ``cp > 0``, the edges themselves otherwise) with their polygon ``pe``, and per disk
-        the angles of the outward normals of the two edges at its vertex (NaN for other disks).
+        edge when ``cp > 0``, the edges themselves otherwise) grouped by polygon (:func:`_edge_groups`),
+        and per disk the angles of the outward normals of the two edges at its vertex (NaN for other
+        disks).
 
         Computed for all polygons at once with the arithmetic of a per-polygon pass: every value is
         the same, and the runs depend only on the set of cuts, not on their order."""
@@ -90,7 +91,7 @@ class ArcRuns:
             n_out[own] = np.arctan2(no[:, 1], no[:, 0])
             n_in[own] = np.arctan2(ni[:, 1], ni[:, 0])
         box = np.stack([bx for _, bx, _ in prob.polys])
-        self._poly = (box, sa, sb, pe, n_out, n_in)
+        self._poly = (box, sa, sb, _edge_groups(pe), n_out, n_in)
         return self._poly
 
     def build_all(self):
@@ -158,9 +159,9 @@ class ArcRuns:
         # polygons: crossings with the (offset) edges of the polygons whose grown box each disk
         # meets, all (disk, edge) pairs at once; own vertex disks: the edge normals
         if prob.polys:
-            box, sa, sb, pe, n_out, n_in = self._polygon_data()
+            box, sa, sb, groups, n_out, n_in = self._polygon_data()
             ii, kk = box_pairs(C - R[:, None], C + R[:, None], box[:, :2], box[:, 2:])
-            ii, ee = _edges_of(ii, kk, pe)
+            ii, ee = _edges_of(ii, kk, groups)
             if len(ii):
                 (w1, w2), (g1, g2) = _circle_segment_angles(C[ii], R[ii], sa[ee], sb[ee])
                 idx_list += [ii[w1[0]], ii[w2[0]]]
@@ -212,13 +213,18 @@ class ArcRuns:
         return np.sort(base + s[keep]), np.sort(base + en[keep]), covered
 
 
-def _edges_of(disk, poly, pe):
-    """The ``(disk, edge)`` pairs of the ``(disk, polygon)`` pairs, an edge ``e`` belonging to polygon
-    ``pe[e]``, in row-major order (disk, then edge): what ``np.nonzero(near[:, pe])`` gives for the
-    dense ``(disks, polygons)`` table ``near`` of those pairs."""
-    by_poly = np.argsort(pe, kind="stable")
+def _edge_groups(pe):
+    """The edges of each polygon, edge ``e`` belonging to polygon ``pe[e]``: ``(edges sorted by
+    polygon, then index; the first position of each polygon's; their counts)``."""
     counts = np.bincount(pe)
-    first = np.cumsum(counts) - counts
+    return np.argsort(pe, kind="stable"), np.cumsum(counts) - counts, counts
+
+
+def _edges_of(disk, poly, groups):
+    """The ``(disk, edge)`` pairs of the ``(disk, polygon)`` pairs (``groups``: :func:`_edge_groups`),
+    in row-major order (disk, then edge): what ``np.nonzero(near[:, pe])`` gives for the dense
+    ``(disks, polygons)`` table ``near`` of those pairs."""
+    by_poly, first, counts = groups
     n = counts[poly]
     d = np.repeat(disk, n)
     at = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
