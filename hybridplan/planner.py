@@ -73,7 +73,8 @@ def lower_bound(scenario: Scenario, shortest: float | None = None) -> tuple[floa
 def optimal_length(scenario: Scenario) -> float | None:
     """The exact shortest feasible path length (ignoring any curvature bound), or ``None``.
 
-    ``None`` when the oracle does not support the world (e.g. occupancy grids) or no path exists.
+    ``None`` when the oracle does not solve the world (an occupancy grid past its work limit, see
+    :func:`hybridplan.search.oracle.supports`) or no path exists.
     Cached per scenario.
     """
     return _oracle_length(scenario)
@@ -108,15 +109,14 @@ def plan(
     callback : callable, optional
         Progress callback; its arguments depend on the method (PSO: ``callback(iteration, best_cost)``).
     optimality_gap : bool
-        Add ``optimal_length`` and ``gap_pct`` to the metrics where the exact oracle applies. With
-        a curvature bound or headings the optimum is unknown: ``optimal_length`` and ``gap_pct``
-        are ``None`` and ``lower_bound_length``, ``lower_bound_kind`` and ``lower_bound_gap_pct``
-        give the gap to a proved lower bound (:func:`lower_bound`).
-        Where it does not (occupancy grids) but the scenario has a ``reference_length`` (e.g. a
-        MovingAI query), add ``reference_length``, ``reference_kind`` and ``reference_gap_pct``
-        instead and leave ``optimal_length`` / ``gap_pct`` ``None``: a MovingAI length is that of
-        the best 8-connected grid path, not an optimum of the continuous problem (a continuous
-        path can be shorter, so the reference gap may be negative).
+        Add ``optimal_length`` and ``gap_pct`` to the metrics: the exact oracle's optimum (circles,
+        polygons and occupancy grids). With a curvature bound or headings the optimum is unknown:
+        ``optimal_length`` and ``gap_pct`` are ``None`` and ``lower_bound_length``,
+        ``lower_bound_kind`` and ``lower_bound_gap_pct`` give the gap to a proved lower bound
+        (:func:`lower_bound`). When the scenario has a ``reference_length`` (e.g. a MovingAI query),
+        add ``reference_length``, ``reference_kind`` and ``reference_gap_pct`` too: a MovingAI length
+        is that of the best 8-connected grid path, not an optimum of the continuous problem (a
+        continuous path can be shorter, so the reference gap may be negative).
 
     Returns
     -------
@@ -158,12 +158,8 @@ def plan(
             result.metrics["optimal_length"] = opt
             result.metrics["gap_pct"] = gap_pct(result.length, opt) if opt and finite else None
         ref = scen.reference_length
-        if opt is None and ref is not None:
-            from .search.oracle import supports
-
-            if not supports(scen):
-                result.metrics["reference_length"] = float(ref)
-                result.metrics["reference_kind"] = scen.reference_kind
-                result.metrics["reference_gap_pct"] = (gap_pct(result.length, ref)
-                                                       if math.isfinite(result.length) else None)
+        if ref is not None:
+            result.metrics["reference_length"] = float(ref)
+            result.metrics["reference_kind"] = scen.reference_kind
+            result.metrics["reference_gap_pct"] = gap_pct(result.length, ref) if finite else None
     return result

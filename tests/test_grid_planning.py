@@ -102,7 +102,10 @@ def test_hybrid_certifies_example_maps_and_brute_force_agrees(name):
     gs = grid_search(scen)
     assert gs.solved
     assert np.linalg.norm(np.subtract(scen.goal, scen.start)) <= res.length <= gs.length + 1e-9
-    assert res.metrics["optimal_length"] is None and res.metrics["gap_pct"] is None
+    # the exact optimum is known (the oracle on the grid) and the plan is within 0.1 % of it
+    opt = res.metrics["optimal_length"]
+    assert opt is not None and opt <= res.length + 1e-9
+    assert 0.0 <= res.metrics["gap_pct"] < 0.1
 
 
 # --------------------------------------------------------------------------------------------
@@ -185,7 +188,13 @@ def test_a_door_narrower_than_the_search_margins_is_not_called_infeasible():
     assert res.status != hp.Status.INFEASIBLE
     if res.feasible:  # a certified path is fine too, if it really keeps the clearance
         assert brute_clearance(np.asarray(res.path), scen.world.grids[0], 0.75) >= 0.25 - 1e-9
-    assert hp.plan(scen, "graph+refine").status == hp.Status.FAILED
+    # the exact oracle sees the door, so the graph method routes through it (and never claims
+    # a path it has not certified)
+    gr = hp.plan(scen, "graph+refine")
+    assert gr.status in (hp.Status.SOLVED, hp.Status.APPROXIMATE)
+    assert gr.feasible == (gr.status == hp.Status.SOLVED)
+    if gr.feasible:
+        assert brute_clearance(np.asarray(gr.path), scen.world.grids[0], 0.75) >= 0.25 - 1e-9
 
 
 def test_mixed_world_grid_and_circles():
@@ -240,7 +249,11 @@ def test_movingai_reference_length_round_trip(tmp_path):
     res = hp.plan(scen, "hybrid", seed=0, time_limit=30)
     assert res.feasible, res.message
     m = res.metrics
-    assert m["optimal_length"] is None and m["gap_pct"] is None
+    # the exact optimum at clearance 0 goes round the block's lower corners (15, 5) and (25, 5),
+    # touching its lower side
+    exact = 2 * math.hypot(12.5, 9.5) + 10.0
+    assert m["optimal_length"] == pytest.approx(exact, rel=1e-12)
+    assert res.length >= exact - 1e-9 and m["gap_pct"] == pytest.approx(100 * (res.length / exact - 1))
     assert m["reference_length"] == pytest.approx(39.5)
     assert m["reference_kind"] == MOVINGAI_REFERENCE_KIND
     assert m["reference_gap_pct"] == pytest.approx(100 * (res.length / 39.5 - 1))

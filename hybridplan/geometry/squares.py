@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grid_line_pieces", "grid_rectangles", "point_segment_distance", "point_square_distance",
-           "segment_box_distance", "segment_square_distance"]
+__all__ = ["cell_rectangles", "grid_line_pieces", "grid_rectangles", "point_segment_distance", "point_square_distance",
+           "segment_box_distance", "segment_meets_box", "segment_square_distance"]
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points ``p`` to the segments ``[a, b]`` (all ``(..., 2)``, broadcast), shape ``(...)``."""
@@ -37,12 +37,22 @@ def segment_square_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, h: fl
 
 def segment_box_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, half: np.ndarray) -> np.ndarray:
     """Exact distance between segments ``[pa, pb]`` and closed axis-aligned boxes (centre ``c``,
-    half-sides ``half``), all ``(k, 2)``; returns ``(k,)``, zero where they meet (Liang-Barsky
-    clipping). Two disjoint convex polygons are nearest at a vertex of one of them, so otherwise the
-    distance is the least of the segment's ends to the box and the box's corners to the segment.
+    half-sides ``half``), all ``(k, 2)``; returns ``(k,)``, zero where they meet
+    (:func:`segment_meets_box`). Two disjoint convex polygons are nearest at a vertex of one of them,
+    so otherwise the distance is the least of the segment's ends to the box and the box's corners to
+    the segment.
     """
+    hit = segment_meets_box(pa, pb, c - half, c + half)
+    dist = np.minimum(point_square_distance(pa, c, half), point_square_distance(pb, c, half))
+    corners = c[:, None, :] + half[:, None, :] * _CORNERS
+    dist = np.minimum(dist, point_segment_distance(corners, pa[:, None, :], pb[:, None, :]).min(axis=1))
+    return np.where(hit, 0.0, dist)
+
+
+def segment_meets_box(pa: np.ndarray, pb: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Whether segments ``[pa, pb]`` meet the closed axis-aligned boxes ``[lo, hi]`` (all ``(k, 2)``),
+    ``(k,)``: Liang-Barsky clipping."""
     d = pb - pa
-    lo, hi = c - half, c + half
     zero = d == 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         t1 = (lo - pa) / d
@@ -50,13 +60,7 @@ def segment_box_distance(pa: np.ndarray, pb: np.ndarray, c: np.ndarray, half: np
     inside_slab = (pa >= lo) & (pa <= hi)
     tmin = np.where(zero, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
     tmax = np.where(zero, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    t_enter = np.maximum(tmin.max(axis=-1), 0.0)
-    t_exit = np.minimum(tmax.min(axis=-1), 1.0)
-    hit = t_enter <= t_exit
-    dist = np.minimum(point_square_distance(pa, c, half), point_square_distance(pb, c, half))
-    corners = c[:, None, :] + half[:, None, :] * _CORNERS
-    dist = np.minimum(dist, point_segment_distance(corners, pa[:, None, :], pb[:, None, :]).min(axis=1))
-    return np.where(hit, 0.0, dist)
+    return np.maximum(tmin.max(axis=-1), 0.0) <= np.minimum(tmax.min(axis=-1), 1.0)
 
 
 _CORNERS = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
@@ -109,14 +113,34 @@ def grid_rectangles(grid, max_cells: int = 8) -> tuple[np.ndarray, np.ndarray]:
     Returns ``(centres (k, 2), half-sides (k, 2))``, metres. ``grid`` is read through ``occupied``,
     ``resolution`` and ``origin``.
     """
-    L = int(max_cells)
     occ = np.pad(grid.occupied, 1, constant_values=False)
     inner = occ[1:-1, 1:-1]
     bnd = inner & ~(occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:])
-    ny, nx = bnd.shape
+    i0, i1, j0, j1 = cell_rectangles(bnd, max_cells)
+    r = grid.resolution
+    x0, y0 = grid.origin
+    centres = np.stack([x0 + 0.5 * (j0 + j1) * r, y0 + 0.5 * (i0 + i1) * r], axis=-1)
+    halves = np.stack([0.5 * (j1 - j0) * r, 0.5 * (i1 - i0) * r], axis=-1)
+    return centres.astype(float), halves.astype(float)
+
+
+def cell_rectangles(cells: np.ndarray, max_cells: int | None = None):
+    """The True cells of a boolean ``(ny, nx)`` array as disjoint rectangles of cells.
+
+    Each row's runs of True cells are cut into pieces of at most ``max_cells`` cells (``None``: not
+    cut); pieces with the same columns in consecutive rows are stacked (again at most ``max_cells``
+    high). Every True cell lies in exactly one rectangle and no False cell in any.
+
+    Returns
+    -------
+    i0, i1, j0, j1 : ndarray of int, shape (k,)
+        Rectangle ``k`` is rows ``i0[k] <= i < i1[k]`` and columns ``j0[k] <= j < j1[k]``.
+    """
+    ny, nx = cells.shape
+    L = max(ny, nx, 1) if max_cells is None else int(max_cells)
     # horizontal runs: starts and ends of the True stretches of each row, cut every L cells
     pad = np.zeros((ny, nx + 2), dtype=bool)
-    pad[:, 1:-1] = bnd
+    pad[:, 1:-1] = cells
     d = np.diff(pad.astype(np.int8), axis=1)
     rs, cs = np.nonzero(d == 1)
     _, ce = np.nonzero(d == -1)       # same row order as the starts
@@ -136,13 +160,7 @@ def grid_rectangles(grid, max_cells: int = 8) -> tuple[np.ndarray, np.ndarray]:
     height_pos = np.arange(len(row)) - first[group]
     # cut stacks every L rows
     new |= (height_pos % L) == 0
-    group = np.cumsum(new) - 1
     first = np.flatnonzero(new)
     i0 = row[first]
-    i1 = np.maximum.reduceat(row, first) + 1
-    j0, j1 = j0[first], j1[first]
-    r = grid.resolution
-    x0, y0 = grid.origin
-    centres = np.stack([x0 + 0.5 * (j0 + j1) * r, y0 + 0.5 * (i0 + i1) * r], axis=-1)
-    halves = np.stack([0.5 * (j1 - j0) * r, 0.5 * (i1 - i0) * r], axis=-1)
-    return centres.astype(float), halves.astype(float)
+    i1 = np.maximum.reduceat(row, first) + 1 if len(row) else row[:0]
+    return i0, i1, j0[first], j1[first]

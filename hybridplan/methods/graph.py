@@ -48,7 +48,7 @@ def run_graph(scenario: Scenario, options: GraphOptions, *, seed=None, time_limi
 
     if not supports(scenario):
         return certified_result(scenario, "graph", status=Status.FAILED, options=options,
-                      message="the exact oracle supports circle and polygon obstacles only")
+                      message="the exact oracle does not solve this world (its tangent graph passes the work limit)")
     t0 = time.perf_counter()
     x0, y0, x1, y1 = scenario.world.bounds
     margin = options.margin if options.margin is not None else 1e-9 * max(scenario.world.size, abs(x0), abs(y0), abs(x1), abs(y1))

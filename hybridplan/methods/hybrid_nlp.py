@@ -77,7 +77,7 @@ def _oracle_verdict(scenario: Scenario) -> str | None:
 def _graph_warm_start(scenario: Scenario) -> tuple[np.ndarray | None, float, str | None]:
     """The oracle's shortest path as a warm start: ``(polyline or None, seconds, status if unsolved)``.
 
-    Worlds the oracle does not support (occupancy grids) get the shortcut lattice path of
+    Worlds the oracle does not solve (an occupancy grid past its work limit) get the shortcut lattice path of
     :func:`~hybridplan.search.lattice.grid_search`; its status ``"unreachable"`` is a proof,
     ``"not_found"`` is not.
     """

@@ -51,9 +51,9 @@ class HybridOptions:
     fallback : {"graph", "none"}, default "graph"
         What seeds the refinement when the PSO finds no certified path (dense worlds, narrow
         passages, doors and aisles: three free control points cannot thread them): ``"graph"``
-        refines the exact tangent-graph path instead on circle and polygon worlds (the oracle also
-        proves a walled-off goal unreachable at once), and on worlds with occupancy grids (which
-        the oracle does not support) the shortcut lattice path of
+        refines the exact tangent-graph path instead (the oracle also proves a walled-off goal
+        unreachable at once), and on worlds the oracle does not solve (an occupancy grid past its
+        work limit, :func:`hybridplan.search.oracle.supports`) the shortcut lattice path of
         :func:`hybridplan.search.lattice.grid_search`; that search proves a goal unreachable only when
         start and goal are separated even in its over-approximation of the free space, and
         otherwise reports "no path found on the search grid" (the result is then ``APPROXIMATE`` or

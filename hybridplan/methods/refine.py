@@ -5,9 +5,10 @@
 ``graph+refine``
     Refinement of the exact oracle's shortest path (:mod:`hybridplan.search.oracle`): a spline fitted to
     the polyline of tangent segments and arcs, then smoothed and certified. With a curvature bound
-    this is the oracle's homotopy class made drivable. On worlds the oracle does not support
-    (occupancy grids, also mixed with circles and polygons) the lattice search of
-    :mod:`hybridplan.search.lattice` gives the path instead (a warm start, not an optimum).
+    this is the oracle's homotopy class made drivable. On worlds the oracle does not solve (an
+    occupancy grid whose tangent graph passes the oracle's work limit, e.g. speckle noise) the
+    lattice search of :mod:`hybridplan.search.lattice` gives the path instead (a warm start, not an
+    optimum).
 
 The default method ``hybrid`` lives in :mod:`hybridplan.methods.hybrid`, its options in
 :mod:`hybridplan.methods.hybrid_options` and its IPOPT fallback in :mod:`hybridplan.methods.hybrid_nlp`; their
@@ -82,7 +83,8 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
                      callback=None) -> PlanResult:
     """Run method ``graph+refine``: the oracle's shortest path, fitted and refined.
 
-    On worlds the oracle does not support (occupancy grids) the shortcut lattice path of
+    On worlds the oracle does not solve (:func:`hybridplan.search.oracle.supports`: a grid past its
+    work limit) the shortcut lattice path of
     :func:`hybridplan.search.lattice.grid_search` is refined instead; ``INFEASIBLE`` only when that
     search proves the goal unreachable, ``FAILED`` when it merely finds no path on its lattice.
 
@@ -121,7 +123,7 @@ def run_graph_refine(scenario: Scenario, options: GraphRefineOptions, *, seed=No
 
 
 def _grid_graph_refine(scenario: Scenario, options: GraphRefineOptions, t0: float, deadline: float | None) -> PlanResult:
-    """``graph+refine`` on a world with occupancy grids: the grid search's path, refined."""
+    """``graph+refine`` on a world the oracle does not solve: the grid search's path, refined."""
     from ..search.lattice import grid_search
 
     gs = grid_search(scenario)

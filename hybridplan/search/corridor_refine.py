@@ -153,7 +153,8 @@ def corridor_refine(scenario: Scenario, route: np.ndarray, options: CorridorOpti
     Parameters
     ----------
     scenario : Scenario
-        Circles and polygons are separated exactly; occupancy grids are not handled here.
+        Circles, polygons and occupancy grids (their boundary cells merged into rectangles,
+        :mod:`hybridplan.geometry.separation`) are separated exactly.
     route : ndarray (m, 2)
         A polyline from start to goal whose segments keep the clearance (contact allowed). A route
         that clips an obstacle still gives a result, but then the first iterate is not feasible

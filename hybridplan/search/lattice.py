@@ -1,7 +1,8 @@
-"""Shortest-path search on a lattice: the warm start of the refinement on occupancy-grid worlds.
+"""Shortest-path search on a lattice: the warm start of the refinement where the oracle stops.
 
 The PSO's three free control points cannot thread doors and aisles, and the exact oracle
-(:mod:`hybridplan.search.oracle`) handles circles and polygons only. :func:`grid_search` finds a route
+(:mod:`hybridplan.search.oracle`) stops at its work limit on occupancy grids with very many corners
+(speckle noise). :func:`grid_search` finds a route
 through any world (grids, circles, polygons, mixed) by Dijkstra's algorithm over a lattice of
 nodes, then pulls the node path taut into a short polyline. The result is a *warm start*, not an
 optimum: its length is that of a path on the lattice, shortcut.

@@ -1,4 +1,5 @@
-"""Exact shortest collision-free path among grown circles and polygons: the optimality oracle.
+"""Exact shortest collision-free path among grown circles, polygons and occupancy grids: the
+optimality oracle.
 
 Every planner is compared with the length returned here. The oracle solves the problem with the
 path's curvature left unbounded: the shortest path from start to goal that keeps ``clearance`` from
@@ -17,6 +18,13 @@ and is found exactly on the tangent (visibility) graph:
 * the shortest path is found by A* on a *lazily built* graph (default, ``method="lazy"``, module
   :mod:`.lazy`) or by Dijkstra (``scipy.sparse.csgraph``) on the whole graph (``method="full"``,
   module :mod:`.full`). Both search the same graph with the same arithmetic and return the same length.
+
+Occupancy grids enter as polygons: their occupied cells cut into rectangles, with nodes only at the
+corners a shortest path may touch, and the tests at clearance zero that keep a path off the seams
+between occupied cells (:mod:`.grid_cover`). A grid with many scattered corners (speckle noise)
+makes a large graph: :func:`cached_shortest_path` then stops at :data:`GRID_WORK_LIMIT` and
+:func:`supports` says no, so the planners use the lattice search of
+:mod:`hybridplan.search.lattice` there, as on any world the oracle does not solve.
 
 The graph holds every shortest path because a locally shortest path in this free space bends only
 along the (convex) boundaries of grown obstacles; corners where two grown obstacles, or an obstacle and
@@ -88,15 +96,41 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from .result import OracleResult, pieces_length, sample, supports
+from .result import OracleResult, handles_obstacles, pieces_length, sample
 
-__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "supports", "sample", "pieces_length"]
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "supports", "sample", "pieces_length",
+           "GRID_WORK_LIMIT"]
 
 METHODS = ("lazy", "full")
 
+#: the most tangent-table rows :func:`cached_shortest_path` builds on a world with occupancy grids
+#: before it stops (status ``"work_limit"``). Measured: the example maps build 3 300 to 14 800 rows
+#: (field, 3 013 corners: 0.5 s); a 1000 x 1000 map with 0.05 % speckle noise builds 167 000 rows in
+#: 1.9 s and one with 0.1 % 500 000 rows in 6.5 s (about 12 us a row, growing with the noise), while
+#: the lattice search takes 0.3 s on either
+GRID_WORK_LIMIT = 1 << 16
+
+
+def supports(scenario) -> bool:
+    """Whether the oracle solves ``scenario`` for the planners: every obstacle is a circle, a polygon
+    or an occupancy grid, and on a world with grids :func:`cached_shortest_path` finished within
+    :data:`GRID_WORK_LIMIT` (it is run, and cached, to find out).
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    bool
+    """
+    if not handles_obstacles(scenario):
+        return False
+    return not scenario.world.grids or cached_shortest_path(scenario).status != "work_limit"
+
 
 def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
-                  method: str = "lazy") -> OracleResult:
+                  method: str = "lazy", work_limit: int | None = None) -> OracleResult:
     """Exact shortest collision-free path of a scenario with circle and polygon obstacles.
 
     Parameters
@@ -113,6 +147,10 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
         ``"lazy"``: A* on the tangent graph, generating a node's edges only when it is expanded;
         ``"full"``: Dijkstra on the whole tangent graph (every bitangent of every pair of disks). Both
         search the same graph and return the same length.
+    work_limit : int, optional
+        Stop with status ``"work_limit"`` once the lazy search's tables hold more rows (candidate
+        segments) than this, or, with ``"full"``, when the whole graph would have more bitangents;
+        ``None``: no limit.
 
     Returns
     -------
@@ -121,7 +159,7 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
     Raises
     ------
     ScenarioError
-        If an obstacle is neither a circle nor a polygon (see :func:`supports`).
+        If an obstacle is not a circle, a polygon or an occupancy grid.
     ValueError
         If ``method`` is not one of :data:`METHODS`.
     """
@@ -136,17 +174,21 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
     if method == "full":
         from .full import solve_full
 
+        if work_limit is not None and 2 * prob.m * (prob.m - 1) > work_limit:
+            return OracleResult("work_limit", f"the full tangent graph of {prob.m} disks would have more than "
+                                f"{work_limit} bitangents (the work limit)")
         return solve_full(scenario, prob, S, G, max_angle_step)
     from .lazy import solve_lazy
 
-    return solve_lazy(scenario, prob, S, G, max_angle_step)
+    return solve_lazy(scenario, prob, S, G, max_angle_step, work_limit)
 
 
 @lru_cache(maxsize=32)
 def cached_shortest_path(scenario) -> OracleResult:
-    """:func:`shortest_path` with default settings, cached per scenario (scenarios are immutable).
+    """:func:`shortest_path` with default settings, cached per scenario (scenarios are immutable);
+    on worlds with occupancy grids with the work limit :data:`GRID_WORK_LIMIT`.
 
     ``plan()`` (for the optimality gap) and the hybrid method's fallback share it, so a plan never
     solves the same oracle twice.
     """
-    return shortest_path(scenario)
+    return shortest_path(scenario, work_limit=GRID_WORK_LIMIT if scenario.world.grids else None)

@@ -31,7 +31,8 @@ class _DiskBuckets:
     all of them: a disk that contains a point ``p`` (inside the bounds) is listed in ``p``'s cell.
     """
 
-    def __init__(self, bounds, centers, radii, h):
+    def __init__(self, bounds, centers, radii, h, extents=None):
+        """``extents`` ``(n, 2)``: list boxes of these half-sides instead (not squares of ``radii``)."""
         self.x0, self.y0 = bounds[0], bounds[1]
         self.h = h
         self.nx = max(1, int(math.ceil((bounds[2] - bounds[0]) / h)))
@@ -41,8 +42,9 @@ class _DiskBuckets:
             self._lists = (np.zeros(self.nx * self.ny + 1, dtype=np.int64), np.zeros(0, dtype=np.int64))
             self.span = np.zeros((4, 0), dtype=np.int64)
             return
-        ix0, iy0 = self.cell_xy(centers - radii[:, None])
-        ix1, iy1 = self.cell_xy(centers + radii[:, None])
+        half = radii[:, None] if extents is None else extents
+        ix0, iy0 = self.cell_xy(centers - half)
+        ix1, iy1 = self.cell_xy(centers + half)
         # the cells of disk k are the block span[0, k] .. span[2, k] (x) by span[1, k] .. span[3, k] (y)
         self.span = np.stack([ix0, iy0, ix1, iy1])
         self._lists = None  # the cells' lists, built when first gathered (small worlds use span)

@@ -54,12 +54,19 @@ ALL_TABLES = 32
 ALL_AT_ONCE = 8
 
 
+class WorkLimit(Exception):
+    """Raised by the lazy search when its tables pass the work limit (:func:`solve_lazy`)."""
+
+
 class _Lazy:
     #: skip the expansion of nodes dominated along a free arc (see :meth:`search`); off only in tests
     prune_dominated = True
 
-    def __init__(self, prob, S, G):
+    def __init__(self, prob, S, G, work_limit=None):
         self.prob, self.S, self.G = prob, S, G
+        # the tables' rows built so far, and the most allowed (None: no limit)
+        self.n_rows = 0
+        self.work_limit = work_limit
         m = prob.m
         self.m = m
         # segment keys: bitangents (lo * m + hi) * 4 + type, then the goal's tangents, the start's
@@ -99,11 +106,20 @@ class _Lazy:
             batch += [d for d, fd in heapq.nsmallest(TABLE_BATCH - 1, fmin.items(), key=itemgetter(1)) if fd <= lim]
             for d in batch:
                 fmin.pop(d, None)
+        before = sum(len(self.tables[d].seg) for d in batch if d in self.tables)
         build_tables(self, batch)
+        self._count(sum(len(self.tables[d].seg) for d in batch) - before)
         return self.tables[disk]
 
     def start_table(self):
-        return start_table(self)
+        t = start_table(self)
+        self._count(len(t.seg))
+        return t
+
+    def _count(self, rows):
+        self.n_rows += rows
+        if self.work_limit is not None and self.n_rows > self.work_limit:
+            raise WorkLimit(self.n_rows)
 
     # -- collision tests, shared between the tables of both end disks --------------------------
     def test(self, t, rows):
@@ -243,10 +259,15 @@ class _Lazy:
         return sweep, ccw_ok | cw_ok
 
 
-def solve_lazy(scenario, prob, S, G, max_angle_step) -> OracleResult:
-    """Shortest path of a prepared problem by lazy A* (see the module docstring)."""
-    lz = _Lazy(prob, S, G)
-    best, parent = lz.search()
+def solve_lazy(scenario, prob, S, G, max_angle_step, work_limit=None) -> OracleResult:
+    """Shortest path of a prepared problem by lazy A* (see the module docstring); status
+    ``"work_limit"`` when the tables built pass ``work_limit`` rows (``None``: no limit)."""
+    lz = _Lazy(prob, S, G, work_limit)
+    try:
+        best, parent = lz.search()
+    except WorkLimit as stop:
+        return OracleResult("work_limit", f"stopped after {stop.args[0]} tangent-table rows (the work limit is "
+                            f"{work_limit}): the tangent graph of this world is too large to search")
     n_nodes = len(best)
     # free segments: tested in the search, or proved free when their table was built
     free = {s for s, v in lz.seg_free.items() if v}

@@ -72,26 +72,29 @@ class PolygonPass:
 
     Parameters
     ----------
-    world : World
-        The scenario's world (its :attr:`~hybridplan.world.World.polygon_table` is reused).
+    bounds : tuple of float
+        The world's bounds.
+    table : PolygonTable
+        The edges of the polygons of ``polys`` in their own order (the world's
+        :attr:`~hybridplan.world.World.polygon_table` when the world has no grid).
     polys : list of (vertices (k, 2) ccw, grown box (4,), Polygon)
-        ``_Problem.polys``, in the order of ``world.polygons``.
+        ``_Problem.polys``: the world's polygons, then the grids' rectangles.
     cp, eps : float
         Grown clearance (0 for points) and absolute tolerance.
     """
 
-    def __init__(self, world, polys, cp, eps):
+    def __init__(self, bounds, table, polys, cp, eps):
         self.cp, self.eps = float(cp), float(eps)
         self.n = len(polys)
         if not self.n:
             return
         self.box = np.ascontiguousarray(np.stack([box for _, box, _ in polys]).T)   # (4, P)
-        orig = world.polygon_table
+        orig = table
         same = all(np.array_equal(v, poly._v) for v, _, poly in polys)
         self.orig = _Planes(orig)
         self.ccw = self.orig if same else _Planes(PolygonTable([v for v, _, _ in polys]))
         self.n_e = self.orig.ax.shape[0]
-        self.mag = max(float(np.max(np.abs(world.bounds))), float(np.max(np.abs(orig.ax))),
+        self.mag = max(float(np.max(np.abs(bounds))), float(np.max(np.abs(orig.ax))),
                        float(np.max(np.abs(orig.ay))))
 
     # -- screening -------------------------------------------------------------------------------

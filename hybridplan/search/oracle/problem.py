@@ -39,7 +39,7 @@ class _Problem:
         centers = [circ[:, :2]]
         radii = [circ[:, 2] + c]
         owner = [np.full(len(circ), -1)]
-        self.polys = []  # (vertices ccw (k,2), bbox grown (4,))
+        self.polys = []  # (vertices ccw (k,2), bbox grown (4,), Polygon)
         for pi, poly in enumerate(world.polygons):
             v = np.asarray(poly.vertices, dtype=float)
             if np.sum(_cross(v, np.roll(v, -1, axis=0))) < 0:
@@ -53,8 +53,23 @@ class _Problem:
             centers.append(v[convex])
             radii.append(np.full(int(convex.sum()), self.cp))
             owner.append(np.full(int(convex.sum()), pi))
-        self.poly_pass = PolygonPass(world, self.polys, self.cp, self.eps)
+        # the world's polygons are tested by the polygon pass; the grids' rectangles after them in
+        # ``polys`` (for the blocked arcs) by their own box tests
+        self.poly_pass = PolygonPass(self.bounds, world.polygon_table, self.polys, self.cp, self.eps)
         self._world_polygons = world.polygon_table
+        self.grid_cover = None
+        if world.grids:
+            # the grids as rectangles (counter-clockwise), nodes at the corners a path may touch
+            # (:mod:`.grid_cover`), all at once
+            from .grid_cover import GridCover
+
+            cover = self.grid_cover = GridCover(world.grids, self.bounds, self.cp, self.eps)
+            gv = cover.vertices
+            base = len(self.polys)
+            self.polys.extend(zip(gv, np.concatenate([cover.box_lo, cover.box_hi], axis=1), cover.polygons))
+            centers.append(gv[cover.keep])
+            radii.append(np.full(int(cover.keep.sum()), self.cp))
+            owner.append(base + np.nonzero(cover.keep)[0])
         self.C = np.concatenate(centers).reshape(-1, 2)
         self.R = np.concatenate(radii)
         self.owner = np.concatenate(owner).astype(np.int64)
@@ -99,7 +114,7 @@ class _Problem:
                 d = np.linalg.norm(pts[own] - self.C[disk], axis=1)
                 hit = d < self.R[disk] - e
                 bad[own[hit]] = True
-        if self.polys and len(pts):
+        if self.poly_pass.n and len(pts):
             # every (point, polygon) pair in a grown box at once; the world's polygon table gives
             # each pair Polygon.signed_distance's value, bit for bit
             box = self.poly_pass.box
@@ -110,6 +125,9 @@ class _Problem:
             if len(i):
                 sd = self._world_polygons.point_signed(pts[i], k)
                 bad[i[sd < self.cp - e]] = True
+        if self.grid_cover is not None and len(pts):
+            live = np.flatnonzero(~bad)
+            bad[live[self.grid_cover.points_blocked(pts[live])]] = True
         return bad
 
     # -- free arcs (see :mod:`.arcs`) --------------------------------------------------------
@@ -202,6 +220,8 @@ class _Problem:
     def _polygon_pass(self, A, B, alive):
         """Mark dead the live segments ``[A, B]`` that enter a grown polygon (box-screened)."""
         self.poly_pass.mark(A, B, alive)
+        if self.grid_cover is not None:
+            self.grid_cover.mark(A, B, alive)
 
     def segments_free_batch(self, A, B, ends_done=False, ends_only=False):
         """:meth:`segments_free` for small batches: the same disks, pair tests and polygon tests.
@@ -362,13 +382,14 @@ def prepare(scenario, tol):
     with :meth:`_Problem.ends_valid`, :meth:`_Problem.arcs_free` and :meth:`_Problem.usable_of`).
     """
     from ...errors import ScenarioError
+    from ...geometry.occupancy import OccupancyGrid
     from ...world import Circle, Polygon
     from .result import OracleResult
 
     for k, o in enumerate(scenario.world.obstacles):
-        if not isinstance(o, (Circle, Polygon)):
-            raise ScenarioError(f"obstacles[{k}]", "a circle or polygon (the oracle supports no other obstacle)",
-                                type(o).__name__)
+        if not isinstance(o, (Circle, Polygon, OccupancyGrid)):
+            raise ScenarioError(f"obstacles[{k}]", "a circle, polygon or occupancy grid (the oracle supports no "
+                                "other obstacle)", type(o).__name__)
     prob = _Problem(scenario, tol)
     S = np.asarray(scenario.start, dtype=float)
     G = np.asarray(scenario.goal, dtype=float)

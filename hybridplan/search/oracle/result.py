@@ -1,4 +1,4 @@
-"""The oracle's result type and its helpers: :class:`OracleResult`, :func:`supports`,
+"""The oracle's result type and its helpers: :class:`OracleResult`, :func:`handles_obstacles`,
 :func:`pieces_length` and :func:`sample` (the dense polyline of an exact path)."""
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ class OracleResult:
     status : str
         ``"solved"``, ``"unreachable"`` (start and goal lie in different components of the free
         space), ``"start_blocked"`` or ``"goal_blocked"`` (the point is within the clearance of an
-        obstacle or outside the bounds).
+        obstacle or outside the bounds), or ``"work_limit"`` (the search stopped at its work limit:
+        nothing is proved).
     message : str
         One human-readable line on what happened.
     length : float
@@ -53,8 +54,9 @@ class OracleResult:
         return self.status == "solved"
 
 
-def supports(scenario) -> bool:
-    """Whether the oracle can solve ``scenario``: every obstacle is a :class:`Circle` or :class:`Polygon`.
+def handles_obstacles(scenario) -> bool:
+    """Whether the oracle takes ``scenario``'s obstacles: every one is a :class:`Circle`, a
+    :class:`Polygon` or an :class:`~hybridplan.geometry.occupancy.OccupancyGrid`.
 
     Parameters
     ----------
@@ -65,7 +67,9 @@ def supports(scenario) -> bool:
     -------
     bool
     """
-    return all(isinstance(o, (Circle, Polygon)) for o in scenario.world.obstacles)
+    from ...geometry.occupancy import OccupancyGrid
+
+    return all(isinstance(o, (Circle, Polygon, OccupancyGrid)) for o in scenario.world.obstacles)
 
 
 def pieces_length(pieces) -> float:
