@@ -52,6 +52,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 import hybridplan as hp
 import hybridplan.search.oracle as oracle
 from hybridplan.datasets import family_scenario
@@ -223,19 +225,46 @@ def grid_maps(args):
         seeds = iter(range(1, 1000))
         later = _repeat(lambda: hp.plan(sc, seed=next(seeds)), args.repeats, args.budget)
         later_t = _median([r.timings["total"] for r in later])
+        gaps = [r.metrics.get("gap_pct") for r in later if r.feasible and r.metrics.get("gap_pct") is not None]
+        # new queries on the loaded map: random free start and goal (seeded), each a new scenario
+        queries = [hp.plan(q, seed=0) for q in _map_queries(sc, QUERIES)]
+        q_gaps = [r.metrics.get("gap_pct") for r in queries if r.feasible and r.metrics.get("gap_pct") is not None]
         rows.append([name, _vs(cold["load"] + cold["plan"], TARGET["grid first"]),
                      f"{_ms(cold['load'])} + {_ms(cold['plan'])}, process {_ms(wall)}",
                      _vs(new_map, TARGET["grid first"]),
                      f"{_vs(later_t, TARGET['grid later'])} ({len(later)} runs)",
-                     f"{sum(r.feasible for r in later)}/{len(later)}"])
+                     f"{sum(r.feasible for r in later)}/{len(later)}",
+                     _gap(_median(gaps)) if gaps else "n/a",
+                     f"{_vs(_median([r.timings['total'] for r in queries]), TARGET['grid later'])}, "
+                     f"max {_ms(max(r.timings['total'] for r in queries))}",
+                     f"{sum(r.feasible for r in queries)}/{len(queries)}",
+                     f"{_gap(_median(q_gaps))} / {_gap(max(q_gaps))}" if q_gaps else "n/a"])
     print("## Grid maps (`hybridplan/maps/*.json`), default method\n")
     print("First plan: a fresh process, `import hybridplan`, `load_scenario` and the first `plan` (lazy imports "
           "included). New map: `load_scenario` and the first `plan` of the map in this warm process (imports done, "
-          "every per-map table built again). Later: plans on the loaded map in a process that has planned on it "
-          "(seeds 1, 2, ...).\n")
+          "every per-map table built again). Later: plans of the same scenario on the loaded map (seeds 1, 2, ...; "
+          "the oracle's path of the scenario is cached). New queries: %d random free starts and goals on the loaded "
+          "map (seeded), each a new scenario (the oracle runs for each; its per-map tables are shared).\n" % QUERIES)
     print(_table(["map", "first plan (load + plan)", "load + plan, process wall", "new map, warm process",
-                  "later plans (median)", "certified (later)"], rows))
+                  "later plans (median)", "certified (later)", "gap (later, median)", "new queries (median)",
+                  "certified (queries)", "gap (queries, median / max)"], rows))
     print()
+
+
+#: new start-goal queries per grid map (:func:`grid_maps`)
+QUERIES = 8
+
+
+def _map_queries(sc, n, seed=0):
+    """``n`` scenarios on ``sc``'s map with random starts and goals 0.05 m clear of the clearance."""
+    rng = np.random.default_rng(seed)
+    x0, y0, x1, y1 = sc.world.bounds
+    out = []
+    while len(out) < 2 * n:
+        p = rng.uniform((x0, y0), (x1, y1))
+        if float(sc.world.clearance(p[None])[0]) > sc.clearance + 0.05:
+            out.append((float(p[0]), float(p[1])))
+    return [sc.replace(start=out[2 * k], goal=out[2 * k + 1]) for k in range(n)]
 
 
 def rrt_star(args, fams):
@@ -246,7 +275,8 @@ def rrt_star(args, fams):
         worlds = ([(n, lambda n=n: hp.load_builtin(n), "small") for n in hp.builtin_names()]
                   + [("random-60-0", lambda: hp.random_scenario(60, seed=0), "mid"),
                      ("random-60-1", lambda: hp.random_scenario(60, seed=1), "mid"),
-                     ("dense-clearance-0", lambda: family_scenario("dense-clearance", 0), "dense")])
+                     ("dense-clearance-0", lambda: family_scenario("dense-clearance", 0), "dense")]
+                  + [(Path(m).stem, lambda m=m: hp.load_scenario(m), "grid") for m in MAPS])
     rows = []
     for world, make, fam in worlds:
         for k in range(args.rrt_seeds):
@@ -437,7 +467,6 @@ def main(argv=None) -> int:
     args.cli_runs = 3 if q else 10
     only = set(args.only.split(",")) if args.only else {"default", "grid", "rrt", "oracle", "pso", "scaling", "cli"}
 
-    import numpy as np
     import scipy
 
     t_start = time.perf_counter()

@@ -130,7 +130,7 @@ def test_a_path_along_a_seam_between_occupied_cells_is_blocked():
     assert res.length == pytest.approx(_brute_force_zero_clearance(g, sc.world.bounds, sc.start, sc.goal), rel=1e-12)
     # points on the seam and at an inner corner are inside the union; on the wall's top, at a
     # reflex corner and on the outer sides they are not
-    prob = problem._Problem(sc, 1e-10)
+    prob = problem._Problem(sc.world, sc.clearance, 1e-10)
     np.testing.assert_array_equal(prob.points_blocked(np.array([[3.5, 2.0], [2.0, 2.0], [0.5, 2.0], [1.0, 2.0],
                                                                 [5.5, 2.0], [3.0, 3.0], [3.0, 1.0]])),
                                   [True, True, False, False, False, False, False])
@@ -165,7 +165,7 @@ def test_grid_nodes_are_the_convex_corners_of_the_union_and_the_pinches():
     for c in (0.0, 0.05):
         b = (0.0, 0.0, 2.5, 2.0)
         sc = Scenario("n", World(b, (g,)), _free_point(rng, g, b, c), _free_point(rng, g, b, c), clearance=c)
-        prob = problem._Problem(sc, 1e-10)
+        prob = problem._Problem(sc.world, sc.clearance, 1e-10)
         got = [tuple(v) for v in np.rint(prob.C[:, ::-1] / 0.1).astype(int).tolist()]
         assert len(got) == len(set(got))            # each corner once
         assert set(got) == want[c == 0.0]

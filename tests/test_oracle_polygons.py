@@ -85,7 +85,7 @@ def hard_segments(rng, polys, span, c, n_random=300):
 
 def _problem(polys, span, clearance):
     world = World((0.0, 0.0, span, span), tuple(polys))
-    return _Problem(Scenario("polys", world, (0.0, 0.0), (span, span), clearance=clearance), 1e-10)
+    return _Problem(world, clearance, 1e-10)
 
 
 def _old_pass(prob, A, B, alive):
@@ -155,7 +155,7 @@ def test_no_polygons_is_a_no_op():
     from hybridplan.world import Circle
 
     world = World((0.0, 0.0, 10.0, 10.0), (Circle((5.0, 5.0), 1.0),))
-    prob = _Problem(Scenario("c", world, (1.0, 1.0), (9.0, 9.0)), 1e-10)
+    prob = _Problem(world, 0.0, 1e-10)
     A = np.array([[0.0, 0.0], [1.0, 1.0]])
     alive = np.ones(2, dtype=bool)
     prob._polygon_pass(A, A[::-1], alive)

@@ -105,10 +105,10 @@ METHODS = ("lazy", "full")
 
 #: the most tangent-table rows :func:`cached_shortest_path` builds on a world with occupancy grids
 #: before it stops (status ``"work_limit"``). Measured: the example maps build 3 300 to 14 800 rows
-#: (field, 3 013 corners: 0.5 s); a 1000 x 1000 map with 0.05 % speckle noise builds 167 000 rows in
-#: 1.9 s and one with 0.1 % 500 000 rows in 6.5 s (about 12 us a row, growing with the noise), while
-#: the lattice search takes 0.3 s on either
-GRID_WORK_LIMIT = 1 << 16
+#: (field, 3 013 corners: 0.5 s); 1000 x 1000 maps with 0.05 % and 0.1 % speckle noise build 167 000
+#: rows in 1.9 s and 500 000 in 6.5 s (about 12 us a row), while the lattice search takes 0.3 s on
+#: either; stopping at this limit costs about 0.4 s
+GRID_WORK_LIMIT = 1 << 15
 
 
 def supports(scenario) -> bool:
@@ -167,7 +167,7 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
 
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    prep = prepare(scenario, tol)
+    prep = prepare(scenario, tol, reuse=True)
     if isinstance(prep, OracleResult):
         return prep
     prob, S, G = prep

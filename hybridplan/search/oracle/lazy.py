@@ -262,6 +262,11 @@ class _Lazy:
 def solve_lazy(scenario, prob, S, G, max_angle_step, work_limit=None) -> OracleResult:
     """Shortest path of a prepared problem by lazy A* (see the module docstring); status
     ``"work_limit"`` when the tables built pass ``work_limit`` rows (``None``: no limit)."""
+    if work_limit is not None and 2 * prob.m > work_limit:
+        # the start's table alone weighs the two tangents to every disk (and builds every disk's
+        # blocked runs to do so)
+        return OracleResult("work_limit", f"the start's table would weigh {2 * prob.m} tangents (the work limit is "
+                            f"{work_limit}): the tangent graph of this world is too large to search")
     lz = _Lazy(prob, S, G, work_limit)
     try:
         best, parent = lz.search()

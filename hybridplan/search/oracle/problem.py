@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -25,13 +26,12 @@ DENSE_PAIRS = 8192
 class _Problem:
     """Grown obstacles, disks and the acceleration structures of one scenario."""
 
-    def __init__(self, scenario, tol):
-        world = scenario.world
+    def __init__(self, world, clearance, tol):
         self.bounds = tuple(float(v) for v in world.bounds)
         x0, y0, x1, y1 = self.bounds
         self.scale = max(math.hypot(x1 - x0, y1 - y0), max(abs(v) for v in self.bounds))
         self.eps = tol * self.scale
-        c = float(scenario.clearance)
+        c = float(clearance)
         self.c = c
         # a clearance below the tolerance is treated as zero: polygon corners become points
         self.cp = c if c > self.eps else 0.0
@@ -373,9 +373,20 @@ class _Problem:
 # ------------------------------------------------------------------------------------------------
 # preparation shared by both solvers
 # ------------------------------------------------------------------------------------------------
-def prepare(scenario, tol):
+@lru_cache(maxsize=8)
+def _shared(world, clearance, tol):
+    """The problem of a world and clearance, kept for the next query on them (:func:`prepare`)."""
+    return _Problem(world, clearance, tol)
+
+
+def prepare(scenario, tol, reuse=False):
     """Validate and prepare ``scenario``: ``(problem, start, goal)``, or an :class:`OracleResult`
     when the start or the goal is blocked.
+
+    The problem depends on the world, the clearance and ``tol`` only. With ``reuse`` it is kept
+    (the last 8) and shared by later queries on the same world and clearance: its grid rectangles,
+    bucket grids and every disk's blocked runs built so far are built once per map (they only ever
+    grow, and no query changes them).
 
     Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
     free) and ``arcs`` (:class:`.blocked_arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
@@ -390,7 +401,8 @@ def prepare(scenario, tol):
         if not isinstance(o, (Circle, Polygon, OccupancyGrid)):
             raise ScenarioError(f"obstacles[{k}]", "a circle, polygon or occupancy grid (the oracle supports no "
                                 "other obstacle)", type(o).__name__)
-    prob = _Problem(scenario, tol)
+    c = float(scenario.clearance)
+    prob = _shared(scenario.world, c, tol) if reuse else _Problem(scenario.world, c, tol)
     S = np.asarray(scenario.start, dtype=float)
     G = np.asarray(scenario.goal, dtype=float)
     sb, gb = prob.points_blocked(np.stack([S, G]))
@@ -400,12 +412,13 @@ def prepare(scenario, tol):
     if gb:
         return OracleResult("goal_blocked", f"goal {tuple(G)} is within clearance {prob.c:g} of an obstacle "
                             "or outside the bounds")
-    # validity of the point-disks' tangent points (their positions); the positive-radius disks'
-    # blocked runs are built when first asked for (:mod:`.arcs`)
-    point_ok = np.ones(prob.m, dtype=bool)
-    if np.any(prob.is_point):
-        point_ok[prob.is_point] = ~prob.points_blocked(prob.C[prob.is_point])
-    prob.point_ok = point_ok
-    prob.arcs = ArcRuns(prob)
-    prob.run_start, prob.run_end = prob.arcs.run_start, prob.arcs.run_end
+    if getattr(prob, "arcs", None) is None:
+        # validity of the point-disks' tangent points (their positions); the positive-radius disks'
+        # blocked runs are built when first asked for (:mod:`.arcs`)
+        point_ok = np.ones(prob.m, dtype=bool)
+        if np.any(prob.is_point):
+            point_ok[prob.is_point] = ~prob.points_blocked(prob.C[prob.is_point])
+        prob.point_ok = point_ok
+        prob.arcs = ArcRuns(prob)
+        prob.run_start, prob.run_end = prob.arcs.run_start, prob.arcs.run_end
     return prob, S, G
