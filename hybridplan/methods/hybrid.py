@@ -20,8 +20,11 @@ The PSO's curve is certified only when the plan depends on it (its route is trie
 one, or it is shorter than every certified refinement yet not than the exact optimum, or nothing
 else is certified). Every
 candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's
-result is returned as it is. Worlds with occupancy grids go through :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid`
-(lattice route, IPOPT refinement with the grid's smooth distance field).
+result is returned as it is. Occupancy grids are routed by the oracle like any world; where it
+stops at its work limit (grids with very many corners) the lattice route stands in for the exact
+one, and when no corridor curve is certified there the plan goes through
+:func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid` (IPOPT refinement with the grid's smooth
+distance field).
 """
 
 from __future__ import annotations
@@ -51,7 +54,8 @@ __all__ = ["run_hybrid"]
 
 
 def _core_route(scenario: Scenario):
-    """The exact route (or the lattice route on grids): ``(polyline or None, oracle or None, status)``."""
+    """The exact route (or the lattice route where the oracle does not solve the world): ``(polyline or
+    None, oracle or None, status)``."""
     from ..search.oracle import cached_shortest_path, supports
 
     if supports(scenario):
@@ -433,7 +437,8 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
                                 message=f"no refined route was certified ({why}); returning the certified PSO path",
                                 metrics={**pso.metrics(), "route": "pso-curve", "ipopt_iterations": 0}, **c)
     if orc is None:
-        # occupancy grids: the sampled-constraint NLP on the grid's smooth field, from the lattice route
+        # a grid past the oracle's work limit: the sampled-constraint NLP on the grid's smooth field,
+        # from the lattice route
         return run_nlp_hybrid(scenario, options, seed=seed,
                               time_limit=None if deadline is None else max(deadline - time.perf_counter(), 1e-3),
                               callback=callback)

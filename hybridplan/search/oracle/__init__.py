@@ -66,7 +66,8 @@ give the NumPy passes' tables and path bit for bit and make the search at 300 to
 never load Numba (``reach.COMPILED = False`` runs the NumPy passes everywhere). See ``benchmarks/bench_oracle.py`` and ``benchmarks/bench_speed.py`` for times.
 
 Modules: :mod:`.result` (result type, sampling), :mod:`.geometry` (bucket grid, tangents),
-:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.polygon_pass` (the
+:mod:`.problem` (the prepared scenario and its collision tests), :mod:`.grid_cover` (occupancy
+grids as rectangles, their corner nodes and seams), :mod:`.polygon_pass` (the
 segment tests against every grown polygon at once), :mod:`.blocked_arcs` (blocked
 arcs, built lazily), :mod:`.reach` (reach bounds), :mod:`.tables` (the lazy search's disk tables),
 :mod:`.full`, :mod:`.lazy`, :mod:`.compiled` (the hot loops of crowded worlds, compiled).
