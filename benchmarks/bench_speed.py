@@ -8,12 +8,13 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
    families), <= 60 (``hp.random_scenario(60, seed=k)``), 300 and 1000 circles with clearance
    (``dense-clearance``, ``dense-1000``) and the grid maps (``hybridplan/maps/*.json``: the first
    plan on a map in a fresh process, the first plan on a newly loaded map in the warm benchmark
-   process, and later plans on the loaded map); the default method runs
+   process, later plans of the same scenario on the loaded map, and new random start-goal queries
+   on it, with their gaps to the exact optimum); the default method runs
    its PSO only where it can change the plan (the "PSO ran" column counts the plans where it did),
    so the small worlds are also planned with ``global_search="always"`` (the seed method's order);
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
    and the smallest of those limits at which it reaches the default method's gap on the same
-   world and seed (or "not within 5 s");
+   world and seed (or "not within 5 s"), on the built-ins, random and dense worlds and the grid maps;
 3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles:
    the full graph, the lazy search with its compiled loops (the default) and with the NumPy passes in
    the same run, and the first call in a fresh process (which loads Numba);

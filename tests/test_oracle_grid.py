@@ -179,7 +179,10 @@ def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back_to_the_la
     sc = Scenario("speckles", World((0.0, 0.0, 6.0, 6.0), (g,)), (0.1, 0.1), (5.9, 5.9), clearance=0.02)
     full = shortest_path(sc)
     assert full.solved
-    assert shortest_path(sc, work_limit=200).status == "work_limit"
+    m = problem.prepare(sc, 1e-10)[0].m
+    assert 2 * m > 200 and shortest_path(sc, work_limit=200).status == "work_limit"     # at once
+    stopped = shortest_path(sc, work_limit=2 * m)                                        # in the search
+    assert stopped.status == "work_limit" and "rows" in stopped.message
     assert shortest_path(sc, work_limit=200, method="full").status == "work_limit"
     # the planners' limit: under it the oracle answers, over it they use the lattice (and no gap)
     assert oracle.supports(sc) and GRID_WORK_LIMIT > 200

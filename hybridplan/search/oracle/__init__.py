@@ -132,7 +132,7 @@ def supports(scenario) -> bool:
 
 def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
                   method: str = "lazy", work_limit: int | None = None) -> OracleResult:
-    """Exact shortest collision-free path of a scenario with circle and polygon obstacles.
+    """Exact shortest collision-free path of a scenario with circle, polygon and occupancy-grid obstacles.
 
     Parameters
     ----------

@@ -12,9 +12,9 @@ The oracle meets it as polygons:
   found through a bucket grid of about one rectangle per cell: a segment is cut into pieces shorter
   than a cell, its two end pieces are tested first (most blocked segments are blocked near an end)
   and then the inner pieces of the survivors, each piece against the rectangles listed in the cells
-  it meets. The blocked arcs of the disks cut
-  at the rectangles' offset edges like any polygon's (:mod:`.blocked_arcs`). Cells farther than
-  ``c`` outside the bounds can touch no path and are left out.
+  it meets. The disks' blocked arcs are cut at the rectangles' offset edges like any polygon's
+  (:mod:`.blocked_arcs`). Cells farther than ``c`` outside the bounds can touch no path and are
+  left out.
 * **Corners.** A shortest path bends only around convex corners of the grown union. At a grid
   corner the four cells around it tell which it is: exactly one occupied cell makes a convex corner
   of the union (always a vertex of that cell's rectangle); two diagonal ones make a *pinch*, where
@@ -23,10 +23,11 @@ The oracle meets it as polygons:
   corner or inside the union) is no node: :attr:`GridCover.keep` says which vertices are.
 * **Seams at clearance zero.** Two occupied cells side by side share an edge (a *seam*) that lies
   inside the union, yet on the boundary of both rectangles, so a segment running along it touches
-  each rectangle without entering either. :meth:`GridCover.seams_blocked` blocks the segments that
-  run along a grid line with occupied cells on both sides for more than ``eps``, and
-  :meth:`GridCover.points_inside` the points inside the union (on a seam or an inner corner). With
-  ``c > 0`` a segment on a seam is within ``0 < c`` of both cells and the rectangles block it.
+  each rectangle without entering either. At ``c = 0`` :meth:`GridCover.mark` also blocks the
+  segments that run along a grid line with occupied cells on both sides for more than ``eps``, and
+  :meth:`GridCover.points_blocked` tests points against the union itself (a point on a seam or at
+  an inner corner is inside). With ``c > 0`` a segment on a seam is within ``0 < c`` of both cells
+  and the rectangles block it.
 """
 
 from __future__ import annotations
@@ -48,7 +49,6 @@ class _GridSeams:
 
     def __init__(self, grid):
         occ = grid.occupied
-        self.grid = grid
         self.r = float(grid.resolution)
         self.x0, self.y0 = (float(v) for v in grid.origin)
         self.ny, self.nx = occ.shape
@@ -67,8 +67,7 @@ class _GridSeams:
                                                (0, self.pre_v, self.x0, self.y0, self.ny)):
             if not len(pre):
                 continue
-            u = (A[:, axis] - o_line) / self.r
-            line = np.rint(u)
+            line = np.rint((A[:, axis] - o_line) / self.r)
             on = ((np.abs(A[:, axis] - (o_line + line * self.r)) <= eps)
                   & (np.abs(B[:, axis] - (o_line + line * self.r)) <= eps)
                   & (line >= 1) & (line <= len(pre)))
@@ -221,12 +220,12 @@ class GridCover:
         if self.cp > 0:
             # only pieces meeting the box grown by cp - eps (square corners) can come that close
             r = self.cp - self.eps
-            near = np.flatnonzero(segment_meets_box(a, b, self.centre[k] - self.half[k] - r, self.centre[k] + self.half[k] + r))
-            d = segment_box_distance(a[near], b[near], self.centre[k[near]], self.half[k[near]])
-            hit = near[d < r]
+            c, h = self.centre[k], self.half[k]
+            near = np.flatnonzero(segment_meets_box(a, b, c - h - r, c + h + r))
+            hit = near[segment_box_distance(a[near], b[near], c[near], h[near]) < r]
         else:
-            hit = np.flatnonzero(segment_meets_box(a, b, self.centre[k] - self.half[k] + self.eps,
-                                            self.centre[k] + self.half[k] - self.eps))
+            c, h = self.centre[k], self.half[k] - self.eps
+            hit = np.flatnonzero(segment_meets_box(a, b, c - h, c + h))
         alive[owner[i[hit]]] = False
 
     def _seams_blocked(self, A, B):

@@ -106,9 +106,8 @@ class _Lazy:
             batch += [d for d, fd in heapq.nsmallest(TABLE_BATCH - 1, fmin.items(), key=itemgetter(1)) if fd <= lim]
             for d in batch:
                 fmin.pop(d, None)
-        before = sum(len(self.tables[d].seg) for d in batch if d in self.tables)
-        build_tables(self, batch)
-        self._count(sum(len(self.tables[d].seg) for d in batch) - before)
+        build_tables(self, batch)   # (every disk of the batch is without a table until now)
+        self._count(sum(len(self.tables[d].seg) for d in batch))
         return self.tables[disk]
 
     def start_table(self):

@@ -24,7 +24,7 @@ DENSE_PAIRS = 8192
 # the problem, prepared
 # ------------------------------------------------------------------------------------------------
 class _Problem:
-    """Grown obstacles, disks and the acceleration structures of one scenario."""
+    """Grown obstacles, disks and the acceleration structures of one world at one clearance."""
 
     def __init__(self, world, clearance, tol):
         self.bounds = tuple(float(v) for v in world.bounds)
@@ -55,7 +55,7 @@ class _Problem:
             owner.append(np.full(int(convex.sum()), pi))
         # the world's polygons are tested by the polygon pass; the grids' rectangles after them in
         # ``polys`` (for the blocked arcs) by their own box tests
-        self.poly_pass = PolygonPass(self.bounds, world.polygon_table, self.polys, self.cp, self.eps)
+        self.poly_pass = PolygonPass(self.bounds, world.polygon_table, tuple(self.polys), self.cp, self.eps)
         self._world_polygons = world.polygon_table
         self.grid_cover = None
         if world.grids:
