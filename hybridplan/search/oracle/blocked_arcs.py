@@ -51,8 +51,9 @@ class ArcRuns:
         return self._tree
 
     def _polygon_data(self):
-        """The polygons' grown boxes ``(P, 4)``, their offset edges ``sa -> sb`` (both sides of every
-        edge when ``cp > 0``, the edges themselves otherwise) grouped by polygon (:func:`_edge_groups`),
+        """The polygons' grown boxes ``(P, 4)``, their offset edges ``sa -> sb`` (every edge moved out
+        by ``cp`` along its outward normal when ``cp > 0``, the edges themselves otherwise) grouped by
+        polygon (:func:`_edge_groups`),
         and per disk the angles of the outward normals of the two edges at its vertex (NaN for other
         disks).
 
@@ -71,9 +72,12 @@ class ArcRuns:
         ed = b - a
         nrm = np.stack([ed[:, 1], -ed[:, 0]], axis=1) / np.linalg.norm(ed, axis=1)[:, None]  # outward (ccw)
         if prob.cp > 0:
-            sa = np.concatenate([a + prob.cp * nrm, a - prob.cp * nrm])
-            sb = np.concatenate([b + prob.cp * nrm, b - prob.cp * nrm])
-            pe = np.concatenate([pid, pid])
+            # the grown polygon's boundary is made of these outer offsets and the arcs of its convex
+            # vertices' disks (a point at distance cp whose nearest point lies inside an edge is on
+            # the edge's outer side; one nearest to a reflex vertex does not exist), so the circle's
+            # crossings with them (and with the other disks) are every angle where its blocked
+            # state can change
+            sa, sb, pe = a + prob.cp * nrm, b + prob.cp * nrm, pid
         else:
             sa, sb, pe = a, b, pid
         n_out = np.full(prob.m, np.nan)
