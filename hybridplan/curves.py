@@ -161,13 +161,16 @@ def _bezier_matrices(knots: tuple, p: int) -> np.ndarray:
     tau = (np.arange(p + 1) + 0.5) / (p + 1)
     bern = np.array([[comb(p, i) * x**i * (1 - x) ** (p - i) for i in range(p + 1)] for x in tau])
     out = np.tile(np.eye(p + 1), (n - p, 1, 1))
-    for s in range(n - p):
-        a, b = t[s + p], t[s + p + 1]
-        if not b > a:
-            continue
-        u = a + (b - a) * tau
-        v = basis_matrix(t, p, u)[:, s : s + p + 1]
-        out[s] = np.linalg.solve(bern, v)
+    a, b = t[p:n], t[p + 1:n + 1]
+    spans = np.flatnonzero(b > a)
+    if len(spans):
+        # every span's nodes in one basis evaluation (each row is computed on its own, so the values
+        # are those of one evaluation per span), then the span's own block of columns
+        u = (a[spans, None] + (b - a)[spans, None] * tau).ravel()
+        basis = basis_matrix(t, p, u).reshape(len(spans), p + 1, n)
+        cols = spans[:, None] + np.arange(p + 1)
+        v = np.take_along_axis(basis, cols[:, None, :], axis=2)
+        out[spans] = np.linalg.solve(bern, v)
     out.setflags(write=False)
     return out
 
