@@ -11,6 +11,7 @@ Two rows, in the same run: the default method (the oracle routes grids) and the 
 the oracle's grid work limit set to 0 (``oracle.GRID_WORK_LIMIT = 0``: the lattice route, as before
 the oracle took grids). Every certified path is checked again by the grid's exact distance
 (``OccupancyGrid.segment_distance``); gaps are against the exact optimum (the oracle, unlimited).
+Every plan starts from a fresh world (``oracle.clear_caches()``).
 
 Usage::
 
@@ -88,6 +89,7 @@ def _row(label, worlds, optimum):
     cert = proved = false = 0
     gaps, times = [], []
     for k, sc in worlds.items():
+        oracle.clear_caches()          # a fresh world: nothing prepared by the optimum's oracle run
         t0 = time.perf_counter()
         res = hp.plan(sc, seed=0, time_limit=30)
         times.append(time.perf_counter() - t0)
@@ -117,12 +119,11 @@ def main():
     limit = oracle.GRID_WORK_LIMIT
     for label, lim in (("default (oracle routes grids)", limit), ("lattice route (`GRID_WORK_LIMIT = 0`)", 0)):
         oracle.GRID_WORK_LIMIT = lim
-        oracle.cached_shortest_path.cache_clear()
         try:
             rows.append(_row(label, worlds, optimum))
         finally:
             oracle.GRID_WORK_LIMIT = limit
-            oracle.cached_shortest_path.cache_clear()
+            oracle.clear_caches()
     print(f"# bench_grid_worlds: {len(worlds)} worlds\n")
     head = ["method", "certified / solvable", "proved infeasible / infeasible", "false claims",
             "gap % median / p90 / max", "plan ms median / p90 / max"]

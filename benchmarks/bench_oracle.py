@@ -34,7 +34,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from hybridplan import load_builtin  # noqa: E402
 from hybridplan.datasets import family_scenario  # noqa: E402
 from hybridplan.datasets.builtin import random_scenario  # noqa: E402
-from hybridplan.search.oracle import shortest_path  # noqa: E402
+from hybridplan.search.oracle import clear_caches, shortest_path  # noqa: E402
 
 
 def _load_baseline(root):
@@ -50,13 +50,15 @@ def _load_baseline(root):
 
 
 def _time(sc, method, repeats, solvers):
-    """Times of each solver of ``solvers`` on ``sc``, run alternately; and their last results."""
+    """Times of each solver of ``solvers`` on ``sc``, run alternately; and their last results. Each
+    run starts from a fresh world (:func:`clear_caches`: no prepared problem of an earlier run)."""
     for f in solvers:
         f(sc, method=method)  # warm-up (imports, caches)
     times = [[] for _ in solvers]
     res = [None] * len(solvers)
     for _ in range(repeats):
         for k, f in enumerate(solvers):
+            clear_caches()
             t0 = time.perf_counter()
             res[k] = f(sc, method=method)
             times[k].append(time.perf_counter() - t0)

@@ -27,8 +27,9 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
    exit.
 
 "Warm" means in a process that has planned once already (imports loaded, curve-basis caches built);
-every timed plan is on a freshly generated world with the oracle cache cleared, so no per-world
-cache of an earlier plan is reused. Each item is repeated ``--repeats`` times, fewer when its runs
+every timed plan is on a freshly generated world with the oracle's caches cleared
+(``oracle.clear_caches()``), so no per-world cache of an earlier plan is reused (except where a row
+says so: the grid maps' later plans and new queries). Each item is repeated ``--repeats`` times, fewer when its runs
 exceed ``--budget`` seconds (the tables say how many runs a median is over).
 
 Usage::
@@ -105,7 +106,7 @@ def _table(header, rows) -> str:
 def _plan_fresh(make, seed, method=hp.DEFAULT_METHOD, **kw):
     """Plan a freshly generated world (``make()``) with the oracle cache cleared."""
     sc = make()
-    oracle.cached_shortest_path.cache_clear()
+    oracle.clear_caches()
     return hp.plan(sc, method, seed=seed, **kw)
 
 
@@ -331,6 +332,7 @@ def oracle_alone(args):
             def once():
                 sc = hp.random_scenario(n, seed=0)
                 reach.COMPILED = compiled
+                oracle.clear_caches()
                 try:
                     t = time.perf_counter()
                     res.append(oracle.shortest_path(sc, method=method))

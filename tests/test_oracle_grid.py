@@ -219,3 +219,36 @@ def test_default_plans_on_grids_are_certified_and_near_the_optimum(seed, c):
     assert res.feasible, res.message
     assert res.metrics["optimal_length"] == pytest.approx(opt.length, rel=1e-12)
     assert opt.length - 1e-9 <= res.length <= opt.length * 1.01
+
+
+@pytest.mark.parametrize("kind", ["grid", "circles"])
+def test_queries_sharing_a_prepared_world_answer_as_alone(kind):
+    # later queries on one world and clearance share its prepared problem (blocked runs, bitangent
+    # answers); each must answer exactly as it does on a freshly prepared world
+    rng = np.random.default_rng(11)
+    if kind == "grid":
+        occ = np.zeros((50, 70), dtype=bool)
+        for _ in range(12):
+            i, j = rng.integers(0, 48), rng.integers(0, 68)
+            occ[i:i + rng.integers(2, 12), j:j + rng.integers(2, 12)] = True
+        g = OccupancyGrid.from_array(occ, 0.1, (0.0, 0.0))
+        def free():
+            return _free_point(rng, g, (0.0, 0.0, 7.0, 5.0), 0.08)
+
+        base = Scenario("q", World((0.0, 0.0, 7.0, 5.0), (g,)), free(), free(), clearance=0.08)
+    else:
+        base = hp.random_scenario(300, seed=2)
+
+        def free():
+            for _ in range(1000):
+                p = rng.uniform(base.world.bounds[:2], base.world.bounds[2:])
+                if base.world.clearance(p[None])[0] > base.clearance:
+                    return tuple(p.tolist())
+    queries = [base.replace(start=free(), goal=free()) for _ in range(6)]
+    problem._shared.cache_clear()
+    shared = [shortest_path(q) for q in queries]
+    for q, r in zip(queries, shared):
+        problem._shared.cache_clear()
+        alone = shortest_path(q)
+        assert (r.status, r.length, r.n_nodes, r.n_edges, r.pieces) == (
+            alone.status, alone.length, alone.n_nodes, alone.n_edges, alone.pieces)

@@ -99,8 +99,8 @@ from functools import lru_cache
 
 from .result import OracleResult, handles_obstacles, pieces_length, sample
 
-__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "supports", "sample", "pieces_length",
-           "GRID_WORK_LIMIT"]
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "clear_caches", "supports", "sample",
+           "pieces_length", "GRID_WORK_LIMIT"]
 
 METHODS = ("lazy", "full")
 
@@ -193,3 +193,12 @@ def cached_shortest_path(scenario) -> OracleResult:
     solves the same oracle twice.
     """
     return shortest_path(scenario, work_limit=GRID_WORK_LIMIT if scenario.world.grids else None)
+
+
+def clear_caches() -> None:
+    """Forget the cached results (:func:`cached_shortest_path`) and the prepared worlds that later
+    queries share (:func:`.problem.prepare`): a benchmark timing a fresh world calls it first."""
+    from .problem import _shared
+
+    cached_shortest_path.cache_clear()
+    _shared.cache_clear()

@@ -73,6 +73,9 @@ class _Lazy:
         self.kG = 4 * m * m
         self.kS = self.kG + 2 * m + 2
         self.seg_free = {}
+        # the bitangents' answers (keys below kG: they depend on the two disks only) are kept on the
+        # problem, which later queries on the same world and clearance share (:func:`.problem.prepare`)
+        self.shared_free = prob.__dict__.setdefault("bitangent_free", {})
         self.tables = {}
         # least f of a node pushed on each disk whose table is not built yet (see :meth:`table`)
         self.fmin = {}
@@ -125,10 +128,14 @@ class _Lazy:
         st = t.status[rows]
         unk = rows[st < 0]
         if len(unk):
-            cache = self.seg_free
+            cache, shared, kG = self.seg_free, self.shared_free, self.kG
             todo = []
             for r, s in zip(unk.tolist(), t.seg[unk].tolist()):
                 v = cache.get(s)
+                if v is None and s < kG:
+                    v = shared.get(s)
+                    if v is not None:
+                        cache[s] = v
                 if v is None:
                     todo.append(r)
                 else:
@@ -138,7 +145,9 @@ class _Lazy:
                 free = self.prob.segments_free_batch(t.A[todo], t.B[todo], ends_done=True)
                 self.n_tested += len(todo)
                 t.status[todo] = free
-                cache.update(zip(t.seg[todo].tolist(), free.tolist()))
+                done = list(zip(t.seg[todo].tolist(), free.tolist()))
+                cache.update(done)
+                shared.update(kv for kv in done if kv[0] < kG)
         return rows[t.status[rows] == 1]
 
     # -- the search ---------------------------------------------------------------------------

@@ -385,8 +385,9 @@ def prepare(scenario, tol, reuse=False):
 
     The problem depends on the world, the clearance and ``tol`` only. With ``reuse`` it is kept
     (the last 8) and shared by later queries on the same world and clearance: its grid rectangles,
-    bucket grids and every disk's blocked runs built so far are built once per map (they only ever
-    grow, and no query changes them).
+    bucket grids, every disk's blocked runs and the answers of the bitangents tested so far
+    (:mod:`.lazy`) are built once per map (they only ever grow, and no query changes them).
+    :func:`hybridplan.search.oracle.clear_caches` forgets them.
 
     Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
     free) and ``arcs`` (:class:`.blocked_arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
