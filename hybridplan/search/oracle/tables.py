@@ -151,6 +151,34 @@ def _finish(t, G, n):
     return t
 
 
+def _bitangent_rows(prob, disks, Cd, Rd, T):
+    """The bitangent rows of the tables of ``disks``: ``(lo, hi, typ, i_lo, other, th_i, th_o, a)``
+    of the bitangents to the candidate disks (all others without reach tables ``T``) whose two
+    tangent points are free (and, with ``T``, within reach); ``a`` is the row's table (its index in
+    ``disks``), and the rows of each table come in the same order whatever the other disks."""
+    C, R, m = prob.C, prob.R, prob.m
+    if T is not None:
+        a, J = candidate_pairs(prob, T, Cd, Rd, disks)
+    else:  # no bounds: every other disk
+        a, J = np.nonzero(disks[:, None] != np.arange(m)[None])
+    own = disks[a]
+    lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
+    own = disks[a]
+    i_lo = lo == own
+    other = np.where(i_lo, hi, lo)
+    th_i = np.where(i_lo, tlo, thi)
+    th_o = np.where(i_lo, thi, tlo)
+    # row filters, cheapest first: this disk's end free, the segment within its reach, then the
+    # far end free (which builds the far disks' blocked runs: only those of reachable rows)
+    ok = prob.ends_valid(own, th_i)
+    if T is not None:
+        ao, oo = a[ok], other[ok]
+        ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
+                                   C[oo] + R[oo][:, None] * _unit(th_o[ok]))
+    ok[ok] = prob.ends_valid(other[ok], th_o[ok])
+    return lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok]
+
+
 def build_tables(lz, disks):
     """Build the tables of ``disks`` (distinct, none built yet) into ``lz.tables``, all at once."""
     prob = lz.prob
@@ -166,28 +194,23 @@ def build_tables(lz, disks):
         dist, idx = _trees(prob)[0].query(Cd, k=min(NEAR_TEST, prob.ncirc))
         near = (np.asarray(dist).reshape(nd, -1), np.asarray(idx).reshape(nd, -1))
     active = reach_active(prob)
-    if active:
-        T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1])
-        a, J = candidate_pairs(prob, T, Cd, Rd, disks)
-    else:  # no bounds: every other disk
-        a, J = np.nonzero(disks[:, None] != np.arange(m)[None])
+    T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1]) if active else None
+    if prob.ncirc == 0:
+        # without circles (no reach bounds, no near test) a disk's bitangent rows depend on the
+        # world alone: they are kept on the problem, which later queries on it share
+        kept = prob.__dict__.setdefault("bitangent_rows", {})
+        new = np.asarray([d for d in disks.tolist() if d not in kept], dtype=np.int64)
+        if len(new):
+            rows_new = _bitangent_rows(prob, new, C[new], R[new], None)
+            for j, d in enumerate(new.tolist()):
+                sel = rows_new[-1] == j
+                kept[d] = tuple(x[sel] for x in rows_new[:-1])
+        parts = [kept[d] for d in disks.tolist()]
+        lo, hi, typ, i_lo, other, th_i, th_o = (np.concatenate([p[i] for p in parts]) for i in range(7))
+        a = np.repeat(np.arange(nd), [len(p[0]) for p in parts])
+    else:
+        lo, hi, typ, i_lo, other, th_i, th_o, a = _bitangent_rows(prob, disks, Cd, Rd, T)
     own = disks[a]
-    lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
-    own = disks[a]
-    i_lo = lo == own
-    other = np.where(i_lo, hi, lo)
-    th_i = np.where(i_lo, tlo, thi)
-    th_o = np.where(i_lo, thi, tlo)
-    # row filters, cheapest first: this disk's end free, the segment within its reach, then the
-    # far end free (which builds the far disks' blocked runs: only those of reachable rows)
-    ok = prob.ends_valid(own, th_i)
-    if active:
-        ao, oo = a[ok], other[ok]
-        ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
-                                   C[oo] + R[oo][:, None] * _unit(th_o[ok]))
-    ok[ok] = prob.ends_valid(other[ok], th_o[ok])
-    lo, hi, typ, i_lo, other, th_i, th_o, a, own = (
-        lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok], own[ok])
     seg = (lo * m + hi) * 4 + typ
     # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
     dep = C[own] + R[own][:, None] * _unit(th_i)
