@@ -221,10 +221,16 @@ def test_default_plans_on_grids_are_certified_and_near_the_optimum(seed, c):
     assert opt.length - 1e-9 <= res.length <= opt.length * 1.01
 
 
-@pytest.mark.parametrize("kind", ["grid", "circles"])
-def test_queries_sharing_a_prepared_world_answer_as_alone(kind):
+@pytest.mark.parametrize("kind,full", [("grid", False), ("grid", True), ("circles", False), ("circles", True)])
+def test_queries_sharing_a_prepared_world_answer_as_alone(kind, full, monkeypatch):
     # later queries on one world and clearance share its prepared problem (blocked runs, bitangent
-    # answers); each must answer exactly as it does on a freshly prepared world
+    # answers and rows); each must answer exactly as it does on a freshly prepared world, also when
+    # the shared stores are full
+    from hybridplan.search.oracle import lazy, tables
+
+    if full:
+        monkeypatch.setattr(tables, "SHARED_ROWS", 300)
+        monkeypatch.setattr(lazy, "SHARED_ANSWERS", 50)
     rng = np.random.default_rng(11)
     if kind == "grid":
         occ = np.zeros((50, 70), dtype=bool)

@@ -53,9 +53,8 @@ class ArcRuns:
     def _polygon_data(self):
         """The polygons' grown boxes ``(P, 4)``, their offset edges ``sa -> sb`` (every edge moved out
         by ``cp`` along its outward normal when ``cp > 0``, the edges themselves otherwise) grouped by
-        polygon (:func:`_edge_groups`),
-        and per disk the angles of the outward normals of the two edges at its vertex (NaN for other
-        disks).
+        polygon (:func:`_edge_groups`), and per disk the angles of the outward normals of the two
+        edges at its vertex (NaN for other disks).
 
         Computed for all polygons at once with the arithmetic of a per-polygon pass: every value is
         the same, and the runs depend only on the set of cuts, not on their order."""

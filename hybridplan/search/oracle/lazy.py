@@ -41,6 +41,8 @@ from .reach import use_compiled
 from .result import OracleResult, finish
 from .tables import _GOAL, _START, build_tables, reach_active, start_table
 
+#: the most bitangent answers a prepared world keeps for later queries (:meth:`_Lazy.test`)
+SHARED_ANSWERS = 1 << 19
 #: smallest number of candidate segments collision-tested per expansion step (vectorisation)
 _MIN_BATCH = 32
 #: largest number of disk tables built at once (:meth:`_Lazy.table`)
@@ -147,7 +149,8 @@ class _Lazy:
                 t.status[todo] = free
                 done = list(zip(t.seg[todo].tolist(), free.tolist()))
                 cache.update(done)
-                shared.update(kv for kv in done if kv[0] < kG)
+                if len(shared) < SHARED_ANSWERS:
+                    shared.update(kv for kv in done if kv[0] < kG)
         return rows[t.status[rows] == 1]
 
     # -- the search ---------------------------------------------------------------------------

@@ -373,7 +373,7 @@ class _Problem:
 # ------------------------------------------------------------------------------------------------
 # preparation shared by both solvers
 # ------------------------------------------------------------------------------------------------
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=4)
 def _shared(world, clearance, tol):
     """The problem of a world and clearance, kept for the next query on them (:func:`prepare`)."""
     return _Problem(world, clearance, tol)
@@ -384,7 +384,7 @@ def prepare(scenario, tol, reuse=False):
     when the start or the goal is blocked.
 
     The problem depends on the world, the clearance and ``tol`` only. With ``reuse`` it is kept
-    (the last 8) and shared by later queries on the same world and clearance: its grid rectangles,
+    (the last 4) and shared by later queries on the same world and clearance: its grid rectangles,
     bucket grids, every disk's blocked runs and the answers of the bitangents tested so far
     (:mod:`.lazy`) are built once per map (they only ever grow, and no query changes them).
     :func:`hybridplan.search.oracle.clear_caches` forgets them.

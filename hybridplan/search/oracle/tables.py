@@ -151,6 +151,11 @@ def _finish(t, G, n):
     return t
 
 
+#: the most bitangent rows a prepared world keeps for later queries (:func:`build_tables`; about
+#: 50 bytes a row)
+SHARED_ROWS = 1 << 20
+
+
 def _bitangent_rows(prob, disks, Cd, Rd, T):
     """The bitangent rows of the tables of ``disks``: ``(lo, hi, typ, i_lo, other, th_i, th_o, a)``
     of the bitangents to the candidate disks (all others without reach tables ``T``) whose two
@@ -200,12 +205,19 @@ def build_tables(lz, disks):
         # world alone: they are kept on the problem, which later queries on it share
         kept = prob.__dict__.setdefault("bitangent_rows", {})
         new = np.asarray([d for d in disks.tolist() if d not in kept], dtype=np.int64)
+        fresh = {}
         if len(new):
             rows_new = _bitangent_rows(prob, new, C[new], R[new], None)
             for j, d in enumerate(new.tolist()):
                 sel = rows_new[-1] == j
-                kept[d] = tuple(x[sel] for x in rows_new[:-1])
-        parts = [kept[d] for d in disks.tolist()]
+                fresh[d] = tuple(x[sel] for x in rows_new[:-1])
+            room = SHARED_ROWS - prob.__dict__.get("bitangent_rows_kept", 0)
+            for d, part in fresh.items():
+                if len(part[0]) <= room:
+                    kept[d] = part
+                    room -= len(part[0])
+            prob.bitangent_rows_kept = SHARED_ROWS - room
+        parts = [fresh[d] if d in fresh else kept[d] for d in disks.tolist()]
         lo, hi, typ, i_lo, other, th_i, th_o = (np.concatenate([p[i] for p in parts]) for i in range(7))
         a = np.repeat(np.arange(nd), [len(p[0]) for p in parts])
     else:
