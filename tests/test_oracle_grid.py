@@ -258,3 +258,23 @@ def test_queries_sharing_a_prepared_world_answer_as_alone(kind, full, monkeypatc
         alone = shortest_path(q)
         assert (r.status, r.length, r.n_nodes, r.n_edges, r.pieces) == (
             alone.status, alone.length, alone.n_nodes, alone.n_edges, alone.pieces)
+
+
+def test_queries_on_one_world_in_threads_answer_as_alone():
+    # threads querying one world share its prepared problem (and take turns on its lock: races
+    # without it are rare, so this checks the answers, not that the lock is needed)
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = np.random.default_rng(5)
+    occ = rng.random((40, 60)) < 0.08
+    g = OccupancyGrid.from_array(occ, 0.1, (0.0, 0.0))
+    b = (0.0, 0.0, 6.0, 4.0)
+    queries = [Scenario("t", World(b, (g,)), _free_point(rng, g, b, 0.05), _free_point(rng, g, b, 0.05),
+                        clearance=0.05) for _ in range(8)]
+    problem._shared.cache_clear()
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(shortest_path, queries))
+    for q, r in zip(queries, threaded):
+        problem._shared.cache_clear()
+        alone = shortest_path(q)
+        assert (r.status, r.length, r.n_nodes, r.n_edges) == (alone.status, alone.length, alone.n_nodes, alone.n_edges)

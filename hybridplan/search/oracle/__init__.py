@@ -164,11 +164,19 @@ def shortest_path(scenario, *, tol: float = 1e-10, max_angle_step: float = 0.02,
     ValueError
         If ``method`` is not one of :data:`METHODS`.
     """
-    from .problem import prepare
+    from .problem import shared_problem
 
     if method not in METHODS:
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
-    prep = prepare(scenario, tol, reuse=True)
+    shared = shared_problem(scenario, tol)
+    with shared.lock:     # the world's prepared problem grows as the search goes
+        return _solve(scenario, shared, tol, max_angle_step, method, work_limit)
+
+
+def _solve(scenario, shared, tol, max_angle_step, method, work_limit):
+    from .problem import prepare
+
+    prep = prepare(scenario, tol, shared)
     if isinstance(prep, OracleResult):
         return prep
     prob, S, G = prep
@@ -197,7 +205,7 @@ def cached_shortest_path(scenario) -> OracleResult:
 
 def clear_caches() -> None:
     """Forget the cached results (:func:`cached_shortest_path`) and the prepared worlds that later
-    queries share (:func:`.problem.prepare`): a benchmark timing a fresh world calls it first."""
+    queries share (:func:`.problem.shared_problem`): a benchmark timing a fresh world calls it first."""
     from .problem import _shared
 
     cached_shortest_path.cache_clear()

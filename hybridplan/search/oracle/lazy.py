@@ -76,7 +76,7 @@ class _Lazy:
         self.kS = self.kG + 2 * m + 2
         self.seg_free = {}
         # the bitangents' answers (keys below kG: they depend on the two disks only) are kept on the
-        # problem, which later queries on the same world and clearance share (:func:`.problem.prepare`)
+        # problem, which later queries on the same world and clearance share (:func:`.problem.shared_problem`)
         self.shared_free = prob.__dict__.setdefault("bitangent_free", {})
         self.tables = {}
         # least f of a node pushed on each disk whose table is not built yet (see :meth:`table`)

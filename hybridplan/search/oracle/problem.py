@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 from functools import lru_cache
 
 import numpy as np
@@ -375,35 +376,51 @@ class _Problem:
 # ------------------------------------------------------------------------------------------------
 @lru_cache(maxsize=4)
 def _shared(world, clearance, tol):
-    """The problem of a world and clearance, kept for the next query on them (:func:`prepare`)."""
-    return _Problem(world, clearance, tol)
+    """The problem of a world and clearance, kept for the next query on them (:func:`shared_problem`),
+    with the lock its queries hold."""
+    prob = _Problem(world, clearance, tol)
+    prob.lock = threading.Lock()
+    return prob
 
 
-def prepare(scenario, tol, reuse=False):
-    """Validate and prepare ``scenario``: ``(problem, start, goal)``, or an :class:`OracleResult`
-    when the start or the goal is blocked.
+def shared_problem(scenario, tol):
+    """The problem of ``scenario``'s world and clearance that later queries share (the last 4 are
+    kept): its grid rectangles, bucket grids, every disk's blocked runs and the bitangents' answers
+    and rows found so far (:mod:`.lazy`, :mod:`.tables`) are built once per world (they only ever
+    grow, and no query changes them). A query passes it to :func:`prepare` and holds its ``lock``
+    while it prepares and searches, so queries on one world in several threads take turns.
+    :func:`hybridplan.search.oracle.clear_caches` forgets them."""
+    check_obstacles(scenario)
+    return _shared(scenario.world, float(scenario.clearance), tol)
 
-    The problem depends on the world, the clearance and ``tol`` only. With ``reuse`` it is kept
-    (the last 4) and shared by later queries on the same world and clearance: its grid rectangles,
-    bucket grids, every disk's blocked runs and the answers of the bitangents tested so far
-    (:mod:`.lazy`) are built once per map (they only ever grow, and no query changes them).
-    :func:`hybridplan.search.oracle.clear_caches` forgets them.
 
-    Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
-    free) and ``arcs`` (:class:`.blocked_arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
-    with :meth:`_Problem.ends_valid`, :meth:`_Problem.arcs_free` and :meth:`_Problem.usable_of`).
-    """
+def check_obstacles(scenario):
+    """Raise :class:`~hybridplan.errors.ScenarioError` naming the first obstacle the oracle does not take."""
     from ...errors import ScenarioError
     from ...geometry.occupancy import OccupancyGrid
     from ...world import Circle, Polygon
-    from .result import OracleResult
 
     for k, o in enumerate(scenario.world.obstacles):
         if not isinstance(o, (Circle, Polygon, OccupancyGrid)):
             raise ScenarioError(f"obstacles[{k}]", "a circle, polygon or occupancy grid (the oracle supports no "
                                 "other obstacle)", type(o).__name__)
-    c = float(scenario.clearance)
-    prob = _shared(scenario.world, c, tol) if reuse else _Problem(scenario.world, c, tol)
+
+
+def prepare(scenario, tol, problem=None):
+    """Validate and prepare ``scenario``: ``(problem, start, goal)``, or an :class:`OracleResult`
+    when the start or the goal is blocked.
+
+    The problem depends on the world, the clearance and ``tol`` only: ``problem`` is one prepared
+    already for them (:func:`shared_problem`, its lock held), else a new one is built.
+
+    Besides the grown obstacles the problem then holds ``point_ok`` (whether each point-disk is
+    free) and ``arcs`` (:class:`.blocked_arcs.ArcRuns`: the disks' blocked runs, built on demand; query them
+    with :meth:`_Problem.ends_valid`, :meth:`_Problem.arcs_free` and :meth:`_Problem.usable_of`).
+    """
+    from .result import OracleResult
+
+    check_obstacles(scenario)
+    prob = problem if problem is not None else _Problem(scenario.world, float(scenario.clearance), tol)
     S = np.asarray(scenario.start, dtype=float)
     G = np.asarray(scenario.goal, dtype=float)
     sb, gb = prob.points_blocked(np.stack([S, G]))
