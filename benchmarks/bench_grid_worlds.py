@@ -104,7 +104,8 @@ def _row(label, worlds, optimum):
     n_inf = len(worlds) - len(solvable)
     q = statistics.quantiles(times, n=10)
     return [label, f"{cert}/{len(solvable)}", f"{proved}/{n_inf}", false,
-            f"{statistics.median(gaps):.4f} / {statistics.quantiles(gaps, n=10)[-1]:.4f} / {max(gaps):.4f}" if gaps else "n/a",
+            (f"{statistics.median(gaps):.4f} / {statistics.quantiles(gaps, n=10)[-1]:.4f} / {max(gaps):.4f}"
+             if gaps else "n/a"),
             f"{1e3 * statistics.median(times):.0f} / {1e3 * q[-1]:.0f} / {1e3 * max(times):.0f}"]
 
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cell_rectangles", "grid_line_pieces", "grid_rectangles", "point_segment_distance", "point_square_distance",
-           "segment_box_distance", "segment_meets_box", "segment_square_distance"]
+__all__ = ["cell_rectangles", "grid_line_pieces", "grid_rectangles", "point_segment_distance",
+           "point_square_distance", "segment_box_distance", "segment_meets_box", "segment_square_distance"]
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from points ``p`` to the segments ``[a, b]`` (all ``(..., 2)``, broadcast), shape ``(...)``."""
