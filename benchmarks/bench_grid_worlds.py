@@ -15,8 +15,8 @@ Every plan starts from a fresh world (``oracle.clear_caches()``).
 
 Usage::
 
-    python benchmarks/bench_grid_worlds.py            # 200 worlds (a few minutes)
-    python benchmarks/bench_grid_worlds.py --worlds 40
+    python benchmarks/bench_grid_worlds.py                        # seeds 1000-1199 (a few minutes)
+    python benchmarks/bench_grid_worlds.py --worlds 40 --first 5000
 """
 
 from __future__ import annotations
@@ -111,9 +111,11 @@ def _row(label, worlds, optimum):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--worlds", type=int, default=200, help="world seeds 1000 ... 1000 + N - 1 (default 200)")
+    ap.add_argument("--worlds", type=int, default=200, help="number of world seeds (default 200)")
+    ap.add_argument("--first", type=int, default=1000, help="the first world seed (default 1000)")
     args = ap.parse_args()
-    worlds = {k: sc for k in range(1000, 1000 + args.worlds) if (sc := grid_world(k)) is not None}
+    seeds = range(args.first, args.first + args.worlds)
+    worlds = {k: sc for k in seeds if (sc := grid_world(k)) is not None}
     optimum = {k: oracle.shortest_path(sc).length for k, sc in worlds.items()}
     hp.plan(next(iter(worlds.values())), seed=0)       # warm up (imports, caches)
     rows = []
@@ -125,7 +127,7 @@ def main():
         finally:
             oracle.GRID_WORK_LIMIT = limit
             oracle.clear_caches()
-    print(f"# bench_grid_worlds: {len(worlds)} worlds\n")
+    print(f"# bench_grid_worlds: {len(worlds)} worlds (seeds {seeds.start} to {seeds.stop - 1})\n")
     head = ["method", "certified / solvable", "proved infeasible / infeasible", "false claims",
             "gap % median / p90 / max", "plan ms median / p90 / max"]
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))

@@ -225,6 +225,20 @@ class World:
     bounds: tuple[float, float, float, float]
     obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
 
+    def __hash__(self) -> int:
+        # the fields' hash, computed once (a world is immutable; the oracle's caches key on it)
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash((self.bounds, self.obstacles))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self):
+        # not the hash: a grid's digest hashes differently in another process
+        state = dict(self.__dict__)
+        state.pop("_hash", None)
+        return state
+
     @cached_property
     def circles(self) -> np.ndarray:
         """``(n_circles, 3)`` array of ``x, y, r`` for the circle obstacles, in file order."""
