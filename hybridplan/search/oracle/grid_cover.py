@@ -37,7 +37,6 @@ import math
 import numpy as np
 
 from ...geometry.squares import cell_rectangles, point_square_distance, segment_box_distance, segment_meets_box
-from ...world import Polygon
 from .geometry import _DiskBuckets
 
 __all__ = ["GridCover"]
@@ -104,8 +103,6 @@ class GridCover:
     keep : ndarray of bool, shape (k, 4)
         Which vertices are corners a shortest path may touch (see the module docstring; each pinch
         point is kept on one rectangle only).
-    polygons : list of Polygon
-        The rectangles as polygons.
     """
 
     def __init__(self, grids, bounds, cp, eps):
@@ -115,7 +112,6 @@ class GridCover:
         parts = [self._rectangles(g, bounds) for g in grids]
         self.vertices = np.concatenate([v for v, _ in parts]).reshape(-1, 4, 2)
         self.keep = np.concatenate([k for _, k in parts]).reshape(-1, 4)
-        self.polygons = [Polygon(tuple(map(tuple, v))) for v in self.vertices.tolist()]
         lo, hi = self.vertices[:, 0], self.vertices[:, 2]
         self.centre, self.half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         m = self.cp + self.eps

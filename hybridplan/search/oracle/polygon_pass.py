@@ -78,7 +78,8 @@ class PolygonPass:
         The edges of the polygons of ``polys`` in their own order (the world's
         :attr:`~hybridplan.world.World.polygon_table` when the world has no grid).
     polys : list of (vertices (k, 2) ccw, grown box (4,), Polygon)
-        ``_Problem.polys``: the world's polygons, then the grids' rectangles.
+        ``_Problem.polys``' world polygons, in the order of ``world.polygons`` (the grids'
+        rectangles that follow them there have box tests of their own, :mod:`.grid_cover`).
     cp, eps : float
         Grown clearance (0 for points) and absolute tolerance.
     """

@@ -40,7 +40,7 @@ class _Problem:
         centers = [circ[:, :2]]
         radii = [circ[:, 2] + c]
         owner = [np.full(len(circ), -1)]
-        self.polys = []  # (vertices ccw (k,2), bbox grown (4,), Polygon)
+        self.polys = []  # (vertices ccw (k,2), bbox grown (4,), Polygon; None for a grid's rectangle)
         for pi, poly in enumerate(world.polygons):
             v = np.asarray(poly.vertices, dtype=float)
             if np.sum(_cross(v, np.roll(v, -1, axis=0))) < 0:
@@ -67,7 +67,8 @@ class _Problem:
             cover = self.grid_cover = GridCover(world.grids, self.bounds, self.cp, self.eps)
             gv = cover.vertices
             base = len(self.polys)
-            self.polys.extend(zip(gv, np.concatenate([cover.box_lo, cover.box_hi], axis=1), cover.polygons))
+            boxes = np.concatenate([cover.box_lo, cover.box_hi], axis=1)
+            self.polys.extend((v, box, None) for v, box in zip(gv, boxes))
             centers.append(gv[cover.keep])
             radii.append(np.full(int(cover.keep.sum()), self.cp))
             owner.append(base + np.nonzero(cover.keep)[0])
