@@ -20,6 +20,7 @@ import hybridplan as hp
 from hybridplan.geometry.occupancy import OccupancyGrid
 from hybridplan.scenario import Scenario
 from hybridplan.search import oracle
+from hybridplan.search.lattice import grid_search
 from hybridplan.search.oracle import GRID_WORK_LIMIT, problem, shortest_path
 from hybridplan.world import Polygon, World
 
@@ -197,6 +198,71 @@ def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back_to_the_la
             assert res.length >= full.length - 1e-9
     finally:
         oracle.cached_shortest_path.cache_clear()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_table_bound_screens_give_the_rectangles_answers(seed, monkeypatch):
+    """With a clearance, the grids' table bounds decide most points and segment pieces before the
+    rectangles are measured: the answers are those of the rectangles alone, for points and
+    segments anywhere (also beyond the bounds, where cells left out of the rectangles lie), with
+    two grids of other resolutions and origins."""
+    from hybridplan.search.oracle.grid_cover import GridCover
+
+    rng = np.random.default_rng(seed)
+    grids = (_grid(rng, 40, 50, 0.08, 0.1, (-0.23, 0.11)), _grid(rng, 12, 14, 0.1, 0.37, (0.4, -0.6)))
+    bounds = (0.0, 0.0, 4.5, 3.5)
+    c = (0.05, 0.1, 0.2, 0.37)[seed]
+    cover = GridCover(grids, bounds, c, 1e-9)
+    pts = rng.uniform((-0.5, -0.5), (5.0, 4.0), (4000, 2))
+    A, B = rng.uniform((-0.3, -0.3), (4.8, 3.8), (2, 1500, 2))
+    B[:500] = A[:500] + rng.normal(0.0, 0.3, (500, 2))          # short segments too
+    screened_pts = cover.points_blocked(pts)
+    screened_seg = np.ones(len(A), dtype=bool)
+    cover.mark(A, B, screened_seg)
+    # the bounds decided most of them (not vacuous)
+    blocked, lo = cover._screen(pts)
+    assert blocked.sum() > 200 and (lo >= c - 1e-9).sum() > 200
+    # the rectangles alone: a screen that decides nothing
+    monkeypatch.setattr(GridCover, "_screen",
+                        lambda self, q: (np.zeros(len(q), dtype=bool), np.full(len(q), -np.inf)))
+    plain_seg = np.ones(len(A), dtype=bool)
+    cover.mark(A, B, plain_seg)
+    assert np.array_equal(cover.points_blocked(pts), screened_pts)
+    assert np.array_equal(plain_seg, screened_seg)
+    assert 0 < plain_seg.sum() < len(A)
+
+
+def test_past_the_work_limit_a_door_the_lattice_cannot_pass_is_found_by_a_longer_search(monkeypatch):
+    """The oracle stops at its work limit and the lattice finds no route (a door of one cell, wider
+    than twice the clearance but narrower than the lattice's margins): the planner searches again
+    with the larger limit instead of failing, and its plan is certified and near the optimum."""
+    rng = np.random.default_rng(7)
+    occ = rng.random((40, 60)) < 0.01                 # speckles: many corners
+    occ[:, 29:31] = True                              # a wall ...
+    occ[23, 29:31] = False                            # ... with a door one cell wide
+    occ[:4, :4] = occ[-4:, -4:] = False
+    g = OccupancyGrid.from_array(occ, 0.1, (0.0, 0.0))
+    sc = Scenario("door", World((0.0, 0.0, 6.0, 4.0), (g,)), (0.2, 0.2), (5.8, 3.8), clearance=0.04)
+    best = shortest_path(sc)
+    assert best.solved
+    oracle.clear_caches()
+    monkeypatch.setattr(oracle, "GRID_WORK_LIMIT", 200)
+    try:
+        assert not oracle.supports(sc)                          # the first search stops ...
+        assert not grid_search(sc).solved                       # ... and the lattice finds no route
+        again = oracle.patient_shortest_path(sc)                # the longer search: the same optimum
+        assert again.solved and again.length == best.length
+        res = hp.plan(sc, seed=0)
+        assert res.feasible and res.metrics["route"] == "exact"
+        assert best.length - 1e-9 <= res.length <= best.length * 1.01
+        # with no route at all the message says why, not "along the headings"
+        monkeypatch.setattr(oracle, "GRID_RETRY_LIMIT", 200)
+        oracle.clear_caches()
+        failed = hp.plan(sc, seed=0)
+        assert not failed.feasible and failed.status == hp.Status.FAILED
+        assert "work limit" in failed.message and "headings" not in failed.message
+    finally:
+        oracle.clear_caches()
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -308,7 +308,8 @@ def outer_transform(grid: OccupancyGridLike) -> np.ndarray:
     return d
 
 
-def distance_bounds(grid: OccupancyGridLike, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def distance_bounds(grid: OccupancyGridLike, points: np.ndarray, *,
+                    inside: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Proved bounds ``lo <= signed_distance <= hi`` at ``points`` ``(k, 2)``, each ``(k,)``, metres.
 
     A point ``p`` in free padded cell ``q`` (centre ``c``, outer transform ``D`` in metres): the
@@ -317,7 +318,8 @@ def distance_bounds(grid: OccupancyGridLike, points: np.ndarray) -> tuple[np.nda
     ``sd(p) >= D - h sqrt 2 - |p - c|``. A point in an occupied cell has ``sd <= 0`` and
     ``sd >= -(inner D + h sqrt 2 + |p - c|)`` likewise. A point beyond the padded grid is moved to its
     nearest point ``p'`` of it: ``hi = |p - p'| + hi(p')``, ``lo`` the distance to the grid's box.
-    The bounds are within about two cells of each other.
+    The bounds are within about two cells of each other. With ``inside=False`` a point in an
+    occupied cell gets ``lo = -inf`` (a bound all the same; the inner transform is not computed).
     """
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     r = grid.resolution
@@ -337,11 +339,11 @@ def distance_bounds(grid: OccupancyGridLike, points: np.ndarray) -> tuple[np.nda
     D = grid._outer_edt[rows, cols] * r
     occupied = D == 0.0
     hi = np.where(occupied, 0.0, off + D - h) + moved
-    if np.any(occupied):
+    if np.any(occupied) and inside:
         inner = grid._inner_edt[0][rows, cols] * r
         lo_in = -(inner + h * _SQRT2 + off)
     else:
-        lo_in = 0.0
+        lo_in = 0.0 if inside else -np.inf
     lo = np.where(occupied, lo_in, D - h * _SQRT2 - off)
     # beyond the padded grid: the distance to the grid's box (where every occupied cell lies)
     gx0, gy0, gx1, gy1 = grid.extent

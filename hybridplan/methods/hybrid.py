@@ -22,7 +22,10 @@ else is certified). Every
 candidate is certified once, by :func:`hybridplan.certified_result.certified_result`; the winner's
 result is returned as it is. Occupancy grids are routed by the oracle like any world; where it
 stops at its work limit (grids with very many corners) the lattice route stands in for the exact
-one, and when no corridor curve is certified there the plan goes through
+one; where the lattice finds no route (a passage narrower than its margins) or its curve is not
+certified, the oracle searches again with a larger limit
+(:func:`hybridplan.search.oracle.patient_shortest_path`) and its exact route is refined; and when
+no corridor curve is certified even so, the plan goes through
 :func:`hybridplan.methods.hybrid_nlp.run_nlp_hybrid` (IPOPT refinement with the grid's smooth
 distance field).
 """
@@ -36,8 +39,8 @@ from typing import Any
 import numpy as np
 
 from ..certified_result import certified_result
-from ..search.lattice import grid_search
-from .hybrid_nlp import _UNREACHABLE, run_nlp_hybrid
+from .hybrid_nlp import run_nlp_hybrid
+from .hybrid_routes import candidate_routes
 from .swarm import outcome_result, outcome_uncertified, search
 from .hybrid_options import PSO_TIME_SHARE, HybridOptions
 from ..options import coerce
@@ -45,24 +48,10 @@ from .registry import register_method
 from ..result import PlanResult, Status
 from ..scenario import Scenario
 from ..search.corridor_refine import corridor_refine
-from ..search.homotopy import homotopy_signature
-from ..search.routes import dubins_route, exact_route, heading_legs, taut_route
 
 __all__ = ["run_hybrid"]
 
 
-
-
-def _core_route(scenario: Scenario):
-    """The exact route (or the lattice route where the oracle does not solve the world): ``(polyline or
-    None, oracle or None, status)``."""
-    from ..search.oracle import cached_shortest_path, supports
-
-    if supports(scenario):
-        orc = cached_shortest_path(scenario)
-        return exact_route(scenario, orc), orc, orc.status
-    gs = grid_search(scenario)
-    return (np.asarray(gs.path) if gs.solved else None), None, gs.status
 
 
 def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
@@ -81,47 +70,6 @@ def _nlp_candidate(scenario: Scenario, name: str, route: np.ndarray, options: Hy
                           "n_control_points": out.n_control_points, "qp_iterations": 0})
     res.timings["certify"] = time.perf_counter() - t1
     return res
-
-
-def _dubins_routes(scenario: Scenario, rho: float, most: int = 3):
-    """Routes for headings with a turning radius (``_routes``' tuple): the exact (or lattice) route
-    between anchors a straight leg of ``0, rho, 2 rho`` along each heading away from the start and
-    goal, its ends joined to the poses by Dubins manoeuvres; up to ``most`` distinct free ones, for
-    the IPOPT refinement to try in turn (a docking or parking pose wants a straight final leg, an
-    open field none)."""
-    base = scenario.replace(start_heading=None, goal_heading=None)
-    core, orc, verdict = _core_route(base)
-    if verdict == "unreachable":
-        return [], verdict, _UNREACHABLE[orc is not None], orc, (False, False), "", None
-    routes: list[tuple[str, np.ndarray]] = []
-    for leg in (0.0, 1.0, 2.0):
-        if leg == 0.0:
-            inner, pre, post = base, [], []
-        else:
-            a, b, why = heading_legs(scenario, leg * rho)
-            if why:
-                continue
-            changes = {"start_heading": None, "goal_heading": None}
-            pre, post = [], []
-            if a is not None:
-                changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
-            if b is not None:
-                changes["goal"], post = tuple(b), [np.asarray(scenario.goal, dtype=float)]
-            inner = base.replace(**changes)
-            inner = inner.replace(start_heading=scenario.start_heading if a is not None else None,
-                                  goal_heading=scenario.goal_heading if b is not None else None)
-        mid, _, status = (core, orc, verdict) if leg == 0.0 else _core_route(inner.replace(start_heading=None,
-                                                                                          goal_heading=None))
-        if mid is None:
-            continue
-        joined = dubins_route(inner, mid, rho)
-        if joined is not None:
-            routes.append((f"dubins-leg{int(leg)}", np.vstack(pre + [joined] + post)))
-        if len(routes) >= most:
-            break
-    why_not = "" if routes else ("no free Dubins manoeuvre joins the headings to the route "
-                                 "(not a proof: the route's class may be the wrong one)")
-    return routes, verdict, "", orc, (False, False), why_not, None
 
 
 class _PSOStage:
@@ -206,76 +154,6 @@ class _PSOStage:
                 "pso_feasible": None if self._result is None else self._result.feasible}
 
 
-def _pso_route(scenario: Scenario, pso: _PSOStage, exact: np.ndarray | None) -> np.ndarray | None:
-    """The PSO's own route when its curve is certified and goes round the obstacles another way."""
-    if not pso.result.feasible:
-        return None
-    route = taut_route(scenario, pso.result.path)
-    if exact is None or homotopy_signature(route, scenario) != homotopy_signature(exact, scenario):
-        return route
-    return None
-
-
-def _routes(scenario: Scenario, pso: _PSOStage):
-    """Candidate routes, shortest class first: ``(routes, verdict, why_unreachable, oracle, hold, why_not,
-    later)``; ``later()`` is the PSO's route (or ``None``), to try after the others (``later`` is
-    ``None`` where there is none to try): asked for only when they do not settle the plan, so the
-    PSO's curve is certified only then. When there is no other route it is asked for here.
-
-    With headings each route starts (ends) with a short leg along the heading
-    (:func:`~hybridplan.search.routes.heading_legs`) and the exact or lattice route runs between
-    the legs' ends; ``hold`` says which end tangents the refinement must keep.
-    """
-    from ..search.oracle import cached_shortest_path, supports
-
-    hs, hg = getattr(scenario, "start_heading", None), getattr(scenario, "goal_heading", None)
-    inner, pre, post, hold = scenario, [], [], (False, False)
-    kmax = scenario.max_curvature
-    if (hs is not None or hg is not None) and kmax is not None:
-        return _dubins_routes(scenario, 1.0 / kmax)
-    if hs is not None or hg is not None:
-        step = 0.02 * scenario.world.size
-        a, b, why = heading_legs(scenario, step)
-        if why:
-            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required", None
-        changes = {"start_heading": None, "goal_heading": None}
-        if a is not None:
-            changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
-        if b is not None:
-            changes["goal"], post = tuple(b), [np.asarray(scenario.goal, dtype=float)]
-        inner = scenario.replace(**changes)
-        hold = (a is not None, b is not None)
-
-    def legs(core):
-        return np.vstack(pre + [core] + post) if core is not None else None
-
-    routes: list[tuple[str, np.ndarray]] = []
-    if supports(scenario):
-        orc = cached_shortest_path(scenario)
-        verdict, why_unreachable = orc.status, "the exact oracle proves the goal unreachable"
-        core = exact_route(inner, orc if inner is scenario else cached_shortest_path(inner))
-        exact = legs(core)
-        if exact is not None:
-            routes.append(("exact", exact))
-    else:
-        orc = None
-        gs = grid_search(scenario)
-        verdict = gs.status
-        why_unreachable = ("the grid search proves the goal unreachable (start and goal are separated even in its "
-                           "over-approximation of the free space)")
-        exact = None
-        gi = gs if inner is scenario else grid_search(inner)
-        if gi.solved:
-            routes.append(("lattice", legs(np.asarray(gi.path))))
-    later = (lambda: _pso_route(scenario, pso, exact)) if inner is scenario else None
-    if later is not None and not routes and verdict != "unreachable":
-        route, later = later(), None
-        if route is not None:
-            routes.append(("pso", route))
-    why_not = "" if routes or verdict == "unreachable" else "no route along the headings was found"
-    return routes, verdict, why_unreachable, orc, hold, why_not, later
-
-
 def _corridor_candidate(scenario: Scenario, name: str, route: np.ndarray, options: HybridOptions,
                         deadline: float | None, hold: tuple[bool, bool] = (False, False)) -> tuple[PlanResult, Any]:
     out = corridor_refine(scenario, route, options.corridor, deadline=deadline, hold_ends=hold)
@@ -353,7 +231,7 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
 
     certify_candidates = 0.0
     before = pso_seconds()
-    routes, verdict, why_unreachable, orc, hold, why_not, later = _routes(scenario, pso)
+    routes, verdict, why_unreachable, orc, hold, why_not, later = candidate_routes(scenario, pso)
     timings["graph"] = time.perf_counter() - t1 - (pso_seconds() - before)
     if verdict == "unreachable" or why_not:
         # a proof needs no path: the PSO's (colliding) curve is shown only when it ran anyway
@@ -366,18 +244,23 @@ def run_hybrid(scenario: Scenario, options: HybridOptions, *, seed: int, time_li
 
     candidates: list[PlanResult] = []
     queue, names = list(routes), [n for n, _ in routes]
-    while queue or later is not None:
+    while queue or later:
         if deadline is not None and time.perf_counter() >= deadline:
             break
         if not queue:
-            # the other routes did not settle the plan: now the PSO's route is wanted
+            # the other routes did not settle the plan: now the next later route is wanted (the
+            # longer search only as a last resort: no curve is certified yet)
+            name, fetch = later.pop(0)
+            if name == "exact" and any(r.feasible for r in candidates):
+                continue
             t2, before = time.perf_counter(), pso_seconds()
-            route, later = later(), None
+            route, found = fetch()
             timings["graph"] += time.perf_counter() - t2 - (pso_seconds() - before)
+            orc = orc if found is None else found
             if route is None:
-                break
-            queue.append(("pso", route))
-            names.append("pso")
+                continue
+            queue.append((name, route))
+            names.append(name)
         name, route = queue.pop(0)
         if name.startswith("dubins"):
             cand = _nlp_candidate(scenario, name, route, options, deadline)

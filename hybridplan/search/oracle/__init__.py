@@ -99,8 +99,8 @@ from functools import lru_cache
 
 from .result import OracleResult, handles_obstacles, pieces_length, sample
 
-__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "clear_caches", "supports", "sample",
-           "pieces_length", "GRID_WORK_LIMIT"]
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "patient_shortest_path", "clear_caches",
+           "supports", "sample", "pieces_length", "GRID_WORK_LIMIT", "GRID_RETRY_LIMIT"]
 
 METHODS = ("lazy", "full")
 
@@ -110,6 +110,10 @@ METHODS = ("lazy", "full")
 #: rows in 1.9 s and 500 000 in 6.5 s (about 12 us a row), while the lattice search takes 0.3 s on
 #: either; stopping at this limit costs about 0.4 s
 GRID_WORK_LIMIT = 1 << 15
+#: the work limit of the second search (:func:`patient_shortest_path`), for the worlds where the
+#: first one stopped and no other route was found: 8 times as many rows (seconds, where the planner
+#: would otherwise fail)
+GRID_RETRY_LIMIT = 1 << 18
 
 
 def supports(scenario) -> bool:
@@ -203,10 +207,24 @@ def cached_shortest_path(scenario) -> OracleResult:
     return shortest_path(scenario, work_limit=GRID_WORK_LIMIT if scenario.world.grids else None)
 
 
+@lru_cache(maxsize=8)
+def patient_shortest_path(scenario) -> OracleResult:
+    """:func:`cached_shortest_path`, and where it stopped at its work limit, the search again with
+    :data:`GRID_RETRY_LIMIT` (the world's prepared problem is shared, so what the first search
+    built is not built again). For the planners' last resort: the lattice found no route.
+    """
+    first = cached_shortest_path(scenario)
+    if first.status != "work_limit":
+        return first
+    return shortest_path(scenario, work_limit=GRID_RETRY_LIMIT)
+
+
 def clear_caches() -> None:
-    """Forget the cached results (:func:`cached_shortest_path`) and the prepared worlds that later
-    queries share (:func:`.problem.shared_problem`): a benchmark timing a fresh world calls it first."""
+    """Forget the cached results (:func:`cached_shortest_path`, :func:`patient_shortest_path`) and
+    the prepared worlds that later queries share (:func:`.problem.shared_problem`): a benchmark
+    timing a fresh world calls it first."""
     from .problem import _shared
 
     cached_shortest_path.cache_clear()
+    patient_shortest_path.cache_clear()
     _shared.cache_clear()

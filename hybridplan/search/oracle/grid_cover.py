@@ -36,6 +36,7 @@ import math
 
 import numpy as np
 
+from ...geometry.distance_field import distance_bounds
 from ...geometry.squares import cell_rectangles, point_square_distance, segment_box_distance, segment_meets_box
 from .geometry import _DiskBuckets
 
@@ -107,6 +108,7 @@ class GridCover:
 
     def __init__(self, grids, bounds, cp, eps):
         self.cp, self.eps = float(cp), float(eps)
+        self._bounds = tuple(float(v) for v in bounds)
         self._seams = [_GridSeams(g) for g in grids] if cp == 0 else []
         self._grids = tuple(grids)
         parts = [self._rectangles(g, bounds) for g in grids]
@@ -153,17 +155,44 @@ class GridCover:
         keep[:, :2] |= pinch[ci[:, :2], cj[:, :2]]
         return np.stack([x0 + cj * r, y0 + ci * r], axis=-1), keep
 
+    def _screen(self, pts):
+        """The grids' table bounds at points ``(k, 2)`` (:func:`~hybridplan.geometry.distance_field.distance_bounds`,
+        ``cp > 0``): ``(blocked, lo)``, the points proved within ``cp - eps`` of a grid, and a lower
+        bound of every point's distance to the grids.
+
+        The bounds are those of the whole grids. A cell left out of the rectangles lies more than
+        ``cp + eps`` outside the bounds, so for a point within ``eps`` of the bounds a cell nearer
+        than ``cp`` is one of the rectangles' (points farther out are not claimed blocked), and a
+        point's distance to the rectangles is at least that to the grids. The bounds are widened
+        against rounding, so a point (or piece) they decide gets the rectangles' exact answer.
+        """
+        blocked, lo = np.zeros(len(pts), dtype=bool), np.full(len(pts), np.inf)
+        for g in self._grids:
+            glo, ghi = distance_bounds(g, pts, inside=False)
+            blocked |= ghi < self.cp - self.eps
+            np.minimum(lo, glo, out=lo)
+        x0, y0, x1, y1 = self._bounds
+        e = self.eps
+        blocked &= (pts[:, 0] >= x0 - e) & (pts[:, 0] <= x1 + e) & (pts[:, 1] >= y0 - e) & (pts[:, 1] <= y1 + e)
+        return blocked, lo
+
     def points_blocked(self, pts):
         """Whether each point lies within ``cp - eps`` of a grid (``cp > 0``), or inside a grid's union
-        by more than ``eps`` (``cp = 0``: on a seam or an inner corner too)."""
+        by more than ``eps`` (``cp = 0``: on a seam or an inner corner too).
+
+        With ``cp > 0`` the grids' table bounds (:meth:`_screen`) decide most points; the others are
+        measured against the rectangles listed in their bucket."""
         out = np.zeros(len(pts), dtype=bool)
         if self.cp == 0:
             for g in self._grids:
                 out |= g.signed_distance(pts) < -self.eps
             return out
+        blocked, lo = self._screen(pts)
+        out |= blocked
+        todo = np.flatnonzero(~blocked & (lo < self.cp - self.eps))
         g = self._buckets
-        ix, iy = g.cell_xy(pts)
-        i, k = g.gather(ix * g.ny + iy, np.arange(len(pts)))
+        ix, iy = g.cell_xy(pts[todo])
+        i, k = g.gather(ix * g.ny + iy, todo)
         if len(i):
             d = point_square_distance(pts[i], self.centre[k], self.half[k])
             out[i[d < self.cp - self.eps]] = True
@@ -178,6 +207,9 @@ class GridCover:
             return
         D = B - A
         ns = np.floor(np.hypot(D[:, 0], D[:, 1]) / self._buckets.h).astype(np.int64) + 1
+        if self.cp > 0:
+            self._mark_screened(A, D, ns, live, alive)
+            return
         # the two end pieces of every live segment, then every inner piece of the survivors
         last = ns[live] - 1
         self._pieces_hit(A, D, ns, np.concatenate([live, live[last > 0]]),
@@ -191,6 +223,26 @@ class GridCover:
         if self.cp == 0:
             live = np.flatnonzero(alive)
             alive[live[self._seams_blocked(A[live], B[live])]] = False
+
+    def _mark_screened(self, A, D, ns, live, alive):
+        """:meth:`mark` with ``cp > 0``: every piece of the live segments is screened by the grids'
+        table bounds at its ends and midpoint (:meth:`_screen`; a piece whose midpoint is proved
+        ``cp - eps`` plus its half-length from every grid is free, the distance being 1-Lipschitz),
+        and only the pieces left open, of segments not proved blocked, are measured."""
+        cnt = ns[live]
+        owner = np.repeat(live, cnt)
+        kk = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        n = ns[owner]
+        p0 = A[owner] + (kk / n)[:, None] * D[owner]
+        p1 = A[owner] + ((kk + 1) / n)[:, None] * D[owner]
+        pm = 0.5 * (p0 + p1)
+        P = len(owner)
+        blocked, lo = self._screen(np.concatenate([p0, p1, pm]))
+        alive[owner[blocked[:P] | blocked[P:2 * P] | blocked[2 * P:]]] = False
+        half = 0.5 * np.hypot(p1[:, 0] - p0[:, 0], p1[:, 1] - p0[:, 1])
+        open_ = np.flatnonzero(alive[owner] & (lo[2 * P:] - half < self.cp - self.eps))
+        if len(open_):
+            self._pieces_hit(A, D, ns, owner[open_], kk[open_], alive)
 
     def _pieces_hit(self, A, D, ns, owner, kk, alive):
         """Mark dead the segments ``owner`` whose piece ``kk`` (of ``ns``) is blocked by a rectangle."""
