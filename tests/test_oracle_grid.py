@@ -172,7 +172,7 @@ def test_grid_nodes_are_the_convex_corners_of_the_union_and_the_pinches():
         assert set(got) == want[c == 0.0]
 
 
-def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back_to_the_lattice(monkeypatch):
+def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back(monkeypatch):
     rng = np.random.default_rng(3)
     occ = rng.random((60, 60)) < 0.03                 # speckles: four corners each
     occ[:3, :3] = occ[-3:, -3:] = False
@@ -193,9 +193,9 @@ def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back_to_the_la
         assert not oracle.supports(sc)
         res = hp.plan(sc, seed=0)
         assert res.metrics["optimal_length"] is None and res.metrics["gap_pct"] is None
-        assert res.status != hp.Status.INFEASIBLE
-        if res.feasible:
-            assert res.length >= full.length - 1e-9
+        # the lattice finds no route from these corners; the longer search's exact route is refined
+        assert res.feasible and res.metrics["route"] == "exact"
+        assert full.length - 1e-9 <= res.length <= full.length * 1.01
     finally:
         oracle.cached_shortest_path.cache_clear()
 
@@ -261,6 +261,47 @@ def test_past_the_work_limit_a_door_the_lattice_cannot_pass_is_found_by_a_longer
         failed = hp.plan(sc, seed=0)
         assert not failed.feasible and failed.status == hp.Status.FAILED
         assert "work limit" in failed.message and "headings" not in failed.message
+    finally:
+        oracle.clear_caches()
+
+
+def test_past_the_work_limit_an_uncertified_lattice_curve_gives_way_to_the_longer_search(monkeypatch):
+    """Where the lattice route's curve is certified the longer search is never run; where it is not
+    (forced here), the planner refines the exact route of the longer search."""
+    import dataclasses
+
+    from hybridplan.methods import hybrid
+
+    rng = np.random.default_rng(3)
+    occ = rng.random((60, 60)) < 0.03
+    occ[5:15, 5:15] = occ[-15:-5, -15:-5] = False
+    g = OccupancyGrid.from_array(occ, 0.1, (0.0, 0.0))
+    sc = Scenario("speckles", World((0.0, 0.0, 6.0, 6.0), (g,)), (1.0, 1.0), (5.0, 5.0), clearance=0.02)
+    best = shortest_path(sc)
+
+    def patient_calls():
+        info = oracle.patient_shortest_path.cache_info()
+        return info.hits + info.misses
+
+    oracle.clear_caches()
+    monkeypatch.setattr(oracle, "GRID_WORK_LIMIT", 200)
+    try:
+        assert not oracle.supports(sc)
+        plain = hp.plan(sc, seed=0)                    # the lattice route's curve is certified
+        assert plain.feasible and plain.metrics["route"] == "lattice" and patient_calls() == 0
+        refine = hybrid._corridor_candidate
+
+        def lattice_fails(scenario, name, route, *args, **kw):
+            res, out = refine(scenario, name, route, *args, **kw)
+            if name == "lattice":
+                res = dataclasses.replace(res, status=hp.Status.APPROXIMATE, feasible=False)
+            return res, out
+
+        monkeypatch.setattr(hybrid, "_corridor_candidate", lattice_fails)
+        oracle.clear_caches()
+        res = hp.plan(sc, seed=0)
+        assert patient_calls() > 0 and res.feasible and res.metrics["route"] == "exact"
+        assert best.length - 1e-9 <= res.length <= best.length * 1.01 < plain.length
     finally:
         oracle.clear_caches()
 

@@ -111,8 +111,9 @@ METHODS = ("lazy", "full")
 #: either; stopping at this limit costs about 0.4 s
 GRID_WORK_LIMIT = 1 << 15
 #: the work limit of the second search (:func:`patient_shortest_path`), for the worlds where the
-#: first one stopped and no other route was found: 8 times as many rows (seconds, where the planner
-#: would otherwise fail)
+#: first one stopped and the lattice route is missing or not certified: 8 times as many rows
+#: (seconds, where the planner would otherwise fail; the mixed worlds of
+#: ``benchmarks/bench_grid_worlds.py`` take up to 6 s)
 GRID_RETRY_LIMIT = 1 << 18
 
 
@@ -210,8 +211,10 @@ def cached_shortest_path(scenario) -> OracleResult:
 @lru_cache(maxsize=8)
 def patient_shortest_path(scenario) -> OracleResult:
     """:func:`cached_shortest_path`, and where it stopped at its work limit, the search again with
-    :data:`GRID_RETRY_LIMIT` (the world's prepared problem is shared, so what the first search
-    built is not built again). For the planners' last resort: the lattice found no route.
+    :data:`GRID_RETRY_LIMIT` (it starts over, on the world's shared prepared problem: the blocked
+    arcs and the collision answers of the first search are not computed again). For the planners'
+    last resort, where the lattice route is missing or its curve is not certified; ``plan()``
+    reports no optimality gap from it (:func:`supports` still says no).
     """
     first = cached_shortest_path(scenario)
     if first.status != "work_limit":
