@@ -109,7 +109,7 @@ def candidate_routes(scenario: Scenario, pso):
         step = 0.02 * scenario.world.size
         a, b, why = heading_legs(scenario, step)
         if why:
-            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required", None
+            return [], None, "", None, hold, f"{why}: the path cannot leave or arrive as required", []
         changes = {"start_heading": None, "goal_heading": None}
         if a is not None:
             changes["start"], pre = tuple(a), [np.asarray(scenario.start, dtype=float)]
@@ -160,7 +160,7 @@ def candidate_routes(scenario: Scenario, pso):
     why_not = ("" if routes or verdict == "unreachable" else
                "no route along the headings was found" if inner is not scenario else
                "no route was found: the exact oracle stopped at its work limit, and neither the lattice search nor "
-               "the PSO found one")
+               "the PSO found one" if orc is None else f"no route was found (the exact oracle: {orc.message})")
     return routes, verdict, why_unreachable, orc, hold, why_not, later
 
 
