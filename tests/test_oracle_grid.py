@@ -255,12 +255,16 @@ def test_past_the_work_limit_a_door_the_lattice_cannot_pass_is_found_by_a_longer
         res = hp.plan(sc, seed=0)
         assert res.feasible and res.metrics["route"] == "exact"
         assert best.length - 1e-9 <= res.length <= best.length * 1.01
+        # the exact method itself: the oracle's path (its clearance grown by a hair)
+        exact = hp.plan(sc, "graph")
+        assert exact.feasible and math.isclose(exact.metrics["exact_length"], best.length, rel_tol=1e-6)
         # with no route at all the message says why, not "along the headings"
         monkeypatch.setattr(oracle, "GRID_RETRY_LIMIT", 200)
         oracle.clear_caches()
         failed = hp.plan(sc, seed=0)
         assert not failed.feasible and failed.status == hp.Status.FAILED
         assert "work limit" in failed.message and "headings" not in failed.message
+        assert hp.plan(sc, "graph").status == hp.Status.FAILED
     finally:
         oracle.clear_caches()
 

@@ -1,5 +1,8 @@
 """Method ``graph``: the exact oracle's own path (tangent segments and arcs) returned as a plan.
 
+On an occupancy grid past the oracle's work limit the longer search
+(:func:`hybridplan.search.oracle.patient_shortest_path`) decides whether the world is solved.
+
 A C1 reference: exact length, but its curvature jumps between 0 on segments and 1/r on arcs. The
 oracle's segments are tangent to the grown obstacles, i.e. they touch the clearance boundary; the
 plan is computed with the clearance grown by a hair (``margin``, default 1e-9 of the world's scale)
@@ -44,9 +47,11 @@ _STATUS = {"unreachable": Status.INFEASIBLE, "start_blocked": Status.INVALID_QUE
                  description="the exact shortest path (tangent graph of grown obstacles): segments and arcs")
 def run_graph(scenario: Scenario, options: GraphOptions, *, seed=None, time_limit=None, callback=None) -> PlanResult:
     """Plan with the exact oracle (see :mod:`hybridplan.search.oracle`)."""
-    from ..search.oracle import sample, shortest_path, supports
+    from ..search.oracle import handles_obstacles, patient_shortest_path, sample, shortest_path, supports
 
-    if not supports(scenario):
+    # past the work limit on a grid, the longer search decides (it is cached for the planners)
+    if not handles_obstacles(scenario) or (not supports(scenario)
+                                           and patient_shortest_path(scenario).status == "work_limit"):
         return certified_result(scenario, "graph", status=Status.FAILED, options=options,
                       message="the exact oracle does not solve this world (its tangent graph passes the work limit)")
     t0 = time.perf_counter()
