@@ -37,11 +37,11 @@ def _check_time_limit(time_limit: Any) -> float | None:
 
 
 def _oracle_length(scenario: Scenario) -> float | None:
-    from .search.oracle import cached_shortest_path, supports
+    from .search.oracle import handles_obstacles, known_shortest_path
 
-    if not supports(scenario):
+    if not handles_obstacles(scenario):
         return None
-    res = cached_shortest_path(scenario)
+    res = known_shortest_path(scenario)
     return float(res.length) if res.solved else None
 
 
@@ -74,7 +74,8 @@ def optimal_length(scenario: Scenario) -> float | None:
     """The exact shortest feasible path length (ignoring any curvature bound), or ``None``.
 
     ``None`` when the oracle does not solve the world (an occupancy grid past its work limit, see
-    :func:`hybridplan.search.oracle.supports`) or no path exists.
+    :func:`hybridplan.search.oracle.supports`, unless a planner ran the longer search for it:
+    :func:`hybridplan.search.oracle.known_shortest_path`) or no path exists.
     Cached per scenario.
     """
     return _oracle_length(scenario)

@@ -192,10 +192,16 @@ def test_the_oracle_stops_at_its_work_limit_and_the_planner_falls_back(monkeypat
     try:
         assert not oracle.supports(sc)
         res = hp.plan(sc, seed=0)
-        assert res.metrics["optimal_length"] is None and res.metrics["gap_pct"] is None
-        # the lattice finds no route from these corners; the longer search's exact route is refined
+        # the lattice finds no route from these corners; the longer search's exact route is refined,
+        # and its optimum gives the gap
         assert res.feasible and res.metrics["route"] == "exact"
         assert full.length - 1e-9 <= res.length <= full.length * 1.01
+        assert res.metrics["optimal_length"] == full.length and 0.0 <= res.metrics["gap_pct"] <= 1.0
+        # a plan that did not need the longer search reports no gap past the limit
+        assert oracle.known_shortest_path(sc).solved
+        oracle.clear_caches()
+        assert oracle.known_shortest_path(sc).status == "work_limit"
+        assert hp.optimal_length(sc) is None
     finally:
         oracle.cached_shortest_path.cache_clear()
 
@@ -283,11 +289,18 @@ def test_past_the_work_limit_an_uncertified_lattice_curve_gives_way_to_the_longe
     sc = Scenario("speckles", World((0.0, 0.0, 6.0, 6.0), (g,)), (1.0, 1.0), (5.0, 5.0), clearance=0.02)
     best = shortest_path(sc)
 
+    searches = []
+    search = oracle.shortest_path
+
+    def counted(scenario, **kw):
+        searches.append(kw.get("work_limit"))
+        return search(scenario, **kw)
+
     def patient_calls():
-        info = oracle.patient_shortest_path.cache_info()
-        return info.hits + info.misses
+        return searches.count(oracle.GRID_RETRY_LIMIT)
 
     oracle.clear_caches()
+    monkeypatch.setattr(oracle, "shortest_path", counted)
     monkeypatch.setattr(oracle, "GRID_WORK_LIMIT", 200)
     try:
         assert not oracle.supports(sc)

@@ -95,12 +95,13 @@ Pieces
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from functools import lru_cache
 
 from .result import OracleResult, handles_obstacles, pieces_length, sample
 
-__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "patient_shortest_path", "clear_caches",
-           "supports", "sample", "pieces_length", "GRID_WORK_LIMIT", "GRID_RETRY_LIMIT"]
+__all__ = ["OracleResult", "shortest_path", "cached_shortest_path", "patient_shortest_path", "known_shortest_path",
+           "clear_caches", "supports", "sample", "pieces_length", "GRID_WORK_LIMIT", "GRID_RETRY_LIMIT"]
 
 METHODS = ("lazy", "full")
 
@@ -208,18 +209,37 @@ def cached_shortest_path(scenario) -> OracleResult:
     return shortest_path(scenario, work_limit=GRID_WORK_LIMIT if scenario.world.grids else None)
 
 
-@lru_cache(maxsize=8)
+#: the longer searches' results, the last :data:`_PATIENT_KEPT` scenarios (:func:`patient_shortest_path`)
+_patient: OrderedDict = OrderedDict()
+_PATIENT_KEPT = 8
+
+
 def patient_shortest_path(scenario) -> OracleResult:
     """:func:`cached_shortest_path`, and where it stopped at its work limit, the search again with
     :data:`GRID_RETRY_LIMIT` (it starts over, on the world's shared prepared problem: the blocked
-    arcs and the collision answers of the first search are not computed again). For the planners'
-    last resort, where the lattice route is missing or its curve is not certified; ``plan()``
-    reports no optimality gap from it (:func:`supports` still says no).
+    arcs and the collision answers of the first search are not computed again); cached per
+    scenario. For the planners' last resort, where the lattice route is missing or its curve is not
+    certified (:func:`supports` still says no; :func:`known_shortest_path` gives its result).
     """
     first = cached_shortest_path(scenario)
     if first.status != "work_limit":
         return first
-    return shortest_path(scenario, work_limit=GRID_RETRY_LIMIT)
+    res = _patient.get(scenario)
+    if res is None:
+        res = shortest_path(scenario, work_limit=GRID_RETRY_LIMIT)
+        _patient[scenario] = res
+        while len(_patient) > _PATIENT_KEPT:
+            _patient.popitem(last=False)
+    else:
+        _patient.move_to_end(scenario)
+    return res
+
+
+def known_shortest_path(scenario) -> OracleResult:
+    """The oracle's answer with no work past the planners' limit: :func:`cached_shortest_path`'s, or
+    where it stopped, the longer search's if one ran for this scenario (for ``plan()``'s gap)."""
+    first = cached_shortest_path(scenario)
+    return _patient.get(scenario, first) if first.status == "work_limit" else first
 
 
 def clear_caches() -> None:
@@ -229,5 +249,5 @@ def clear_caches() -> None:
     from .problem import _shared
 
     cached_shortest_path.cache_clear()
-    patient_shortest_path.cache_clear()
+    _patient.clear()
     _shared.cache_clear()
