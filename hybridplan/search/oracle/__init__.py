@@ -95,6 +95,7 @@ Pieces
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from functools import lru_cache
 
@@ -209,8 +210,10 @@ def cached_shortest_path(scenario) -> OracleResult:
     return shortest_path(scenario, work_limit=GRID_WORK_LIMIT if scenario.world.grids else None)
 
 
-#: the longer searches' results, the last :data:`_PATIENT_KEPT` scenarios (:func:`patient_shortest_path`)
+#: the longer searches' results, the last :data:`_PATIENT_KEPT` scenarios (:func:`patient_shortest_path`;
+#: threads share it under the lock)
 _patient: OrderedDict = OrderedDict()
+_patient_lock = threading.Lock()
 _PATIENT_KEPT = 8
 
 
@@ -224,14 +227,16 @@ def patient_shortest_path(scenario) -> OracleResult:
     first = cached_shortest_path(scenario)
     if first.status != "work_limit":
         return first
-    res = _patient.get(scenario)
-    if res is None:
-        res = shortest_path(scenario, work_limit=GRID_RETRY_LIMIT)
+    with _patient_lock:
+        res = _patient.get(scenario)
+        if res is not None:
+            _patient.move_to_end(scenario)
+            return res
+    res = shortest_path(scenario, work_limit=GRID_RETRY_LIMIT)  # (outside the lock: it takes seconds)
+    with _patient_lock:
         _patient[scenario] = res
         while len(_patient) > _PATIENT_KEPT:
             _patient.popitem(last=False)
-    else:
-        _patient.move_to_end(scenario)
     return res
 
 
@@ -239,7 +244,10 @@ def known_shortest_path(scenario) -> OracleResult:
     """The oracle's answer with no work past the planners' limit: :func:`cached_shortest_path`'s, or
     where it stopped, the longer search's if one ran for this scenario (for ``plan()``'s gap)."""
     first = cached_shortest_path(scenario)
-    return _patient.get(scenario, first) if first.status == "work_limit" else first
+    if first.status != "work_limit":
+        return first
+    with _patient_lock:
+        return _patient.get(scenario, first)
 
 
 def clear_caches() -> None:
@@ -249,5 +257,6 @@ def clear_caches() -> None:
     from .problem import _shared
 
     cached_shortest_path.cache_clear()
-    _patient.clear()
+    with _patient_lock:
+        _patient.clear()
     _shared.cache_clear()
