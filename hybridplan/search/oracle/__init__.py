@@ -24,7 +24,9 @@ corners a shortest path may touch, and the tests at clearance zero that keep a p
 between occupied cells (:mod:`.grid_cover`). A grid with many scattered corners (speckle noise)
 makes a large graph: :func:`cached_shortest_path` then stops at :data:`GRID_WORK_LIMIT` and
 :func:`supports` says no, so the planners use the lattice search of
-:mod:`hybridplan.search.lattice` there, as on any world the oracle does not solve.
+:mod:`hybridplan.search.lattice` there; where the lattice finds no route or its curve is not
+certified, :func:`patient_shortest_path` searches again up to :data:`GRID_RETRY_LIMIT`, and
+:func:`known_shortest_path` gives ``plan()`` its result for the optimality gap.
 
 The graph holds every shortest path because a locally shortest path in this free space bends only
 along the (convex) boundaries of grown obstacles; corners where two grown obstacles, or an obstacle and

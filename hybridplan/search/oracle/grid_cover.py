@@ -10,9 +10,10 @@ The oracle meets it as polygons:
   to the grid is the least distance to a rectangle. Points and segments are tested against the
   rectangles as axis-aligned boxes (:meth:`GridCover.points_blocked`, :meth:`GridCover.mark`),
   found through a bucket grid of about one rectangle per cell: a segment is cut into pieces shorter
-  than a cell, its two end pieces are tested first (most blocked segments are blocked near an end)
-  and then the inner pieces of the survivors, each piece against the rectangles listed in the cells
-  it meets. The disks' blocked arcs are cut at the rectangles' offset edges like any polygon's
+  than a cell, each piece tested against the rectangles listed in the cells it meets (at ``c = 0``
+  its two end pieces first, most blocked segments being blocked near an end, then the inner pieces
+  of the survivors). With ``c > 0`` the grids' distance-transform bounds decide most points and
+  pieces first, with the rectangles' answers (:meth:`GridCover._screen`). The disks' blocked arcs are cut at the rectangles' offset edges like any polygon's
   (:mod:`.blocked_arcs`). Cells farther than ``c`` outside the bounds can touch no path and are
   left out.
 * **Corners.** A shortest path bends only around convex corners of the grown union. At a grid
