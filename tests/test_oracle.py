@@ -963,11 +963,15 @@ def test_compiled_segment_test_is_the_numpy_test(k, monkeypatch):
     assert np.array_equal(fast, ref) and 0.05 < ref.mean() < 0.95
 
 
+@pytest.mark.parametrize("share", [0.0, 1.0])
 @pytest.mark.parametrize("k", range(3))
-def test_compiled_candidate_disks_are_the_numpy_ones(k, monkeypatch):
-    """The compiled candidate disks of a batch of tables are the NumPy passes' pairs."""
+def test_compiled_candidate_disks_are_the_numpy_ones(k, share, monkeypatch):
+    """The compiled candidate disks of a batch of tables are the NumPy passes' pairs, whether they
+    look at every disk (``NEAR_SHARE = 0``) or, for every table without an open bin, only at those
+    the k-d tree finds within its largest reach (``NEAR_SHARE = 1``)."""
     from hybridplan.search.oracle import problem, reach
 
+    monkeypatch.setattr(reach, "NEAR_SHARE", share)
     sc = list(_reach_worlds())[k]
     prob, S, G = problem.prepare(sc, 1e-10)
     disks = np.random.default_rng(k).choice(prob.m, 24, replace=False)
@@ -976,3 +980,40 @@ def test_compiled_candidate_disks_are_the_numpy_ones(k, monkeypatch):
     fast, ref = _both_ways(monkeypatch, lambda: reach.candidate_pairs(prob, T, C, R, disks))
     assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
     assert 0 < len(ref[0]) < 0.5 * len(disks) * prob.m  # most far disks are left out
+
+
+def test_the_tree_lookup_of_candidates_keeps_the_search(monkeypatch):
+    """In a world of 4000 small circles most tables look their candidate disks up in the k-d tree;
+    the search is the same as when every table looks at every disk (same path, nodes and edges)."""
+    from hybridplan import random_scenario
+    from hybridplan.search.oracle import clear_caches, problem, reach
+
+    looked_up = []
+    real = reach._near_candidates
+
+    def counting(*args):
+        out = real(*args)
+        looked_up.append(((out[1] >= 0).sum(), len(out[1])))
+        return out
+
+    monkeypatch.setattr(reach, "_near_candidates", counting)
+    sc = random_scenario(4000, seed=3, radius_range=(0.25, 1.0))
+    clear_caches()
+    ref = _search_record(sc)
+    tree, tables = np.sum(looked_up, axis=0)
+    assert tree > 0.5 * tables
+    clear_caches()
+    monkeypatch.setattr(reach, "NEAR_SHARE", 0.0)
+    assert _search_record(sc) == ref
+    clear_caches()
+    assert ref[0] == "solved" and len(ref[2]) > 10
+    # and a batch of tables of disks in the middle: the tree's candidates give the NumPy pairs
+    monkeypatch.setattr(reach, "NEAR_SHARE", 0.1)
+    prob, S, G = problem.prepare(sc, 1e-10)
+    disks = np.argsort(np.hypot(*(prob.C - 50.0).T))[:24]
+    C, R = prob.C[disks], prob.R[disks]
+    T = reach.reach_tables(prob, C, R, disks)
+    first, count, _ = reach._near_candidates(prob, T, C, R, np.arange(prob.m), reach.margin(prob))
+    assert (count >= 0).sum() >= 12 and count.max() < prob.m // 8
+    fast, ref = _both_ways(monkeypatch, lambda: reach.candidate_pairs(prob, T, C, R, disks))
+    assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1]) and len(ref[0]) > 24

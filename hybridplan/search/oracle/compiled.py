@@ -11,7 +11,8 @@ per element:
   left after a round;
 - :func:`candidate_mask`: :func:`.reach.candidate_pairs`, the largest reach over a disk's direction
   cone read by a loop over the cone's bins instead of a sparse table of window maxima (the same
-  maximum), after a screen by the widened eighth of the turn that holds the cone;
+  maximum), after a screen by the widened eighth of the turn that holds the cone; a table without
+  an open bin looks only at the disks the k-d tree finds within its largest reach;
 - :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`;
 - :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
 - :func:`segments_hit` and :func:`points_in_circles`: the grown circles' part of
@@ -111,15 +112,16 @@ def cover_bins(C, R, eps, centers, radii, disks, tb, ci, m, open_, use_open, cs,
 
 
 @njit(cache=True, nogil=True)
-def candidate_mask(T, centers, radii, own, C, R, disks, m, keep):
-    """:func:`.reach.candidate_pairs`'s mask ``keep`` ``(tables, len(disks))``, filled in place.
+def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, keep):
+    """:func:`.reach.candidate_pairs`'s mask ``keep`` ``(tables, len(disks))``, filled in place (it
+    comes all False): table ``a`` looks at the disks ``disks[col[first[a]:first[a] + count[a]]]``,
+    or at every disk of ``disks`` where ``count[a] < 0`` (:func:`.reach._near_candidates`).
 
     Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach (when no bin
     is open) or every bin of its direction cone (widened by two bins either way) has a reach below
     the shortest segment to it; disks that overlap or touch the table's are kept, its own disk is not.
     """
     nd, bins = T.shape[0], T.shape[1]
-    nj = len(disks)
     dpsi = 2.0 * math.pi / bins
     Rmax = R.max() if len(R) else 0.0
     Tm = np.empty(bins)
@@ -143,28 +145,30 @@ def candidate_mask(T, centers, radii, own, C, R, disks, m, keep):
             for b in range(o * sector - sector // 2, (o + 1) * sector + sector // 2):
                 w = max(w, Tm[b % bins])
             wide[o] = w
-        for j in range(nj):
-            keep[a, j] = disks[j] != own[a]
-        if not bounded:
-            continue
+        every = count[a] < 0
+        n_look = len(disks) if every else count[a]
         rho = math.sqrt(radii[a] * radii[a] + tf * tf) + Rmax + 2 * m if tf != np.inf else np.inf
         cx, cy = centers[a, 0], centers[a, 1]
-        for j in range(nj):
-            if not keep[a, j]:
+        for i in range(n_look):
+            e = i if every else col[first[a] + i]
+            dj = disks[e]
+            if dj == own[a]:
                 continue
-            dj = disks[j]
+            keep[a, e] = True
+            if not bounded:
+                continue
             dx = C[dj, 0] - cx
             dy = C[dj, 1] - cy
             d = math.hypot(dx, dy)
             if d > rho:
-                keep[a, j] = False
+                keep[a, e] = False
                 continue
             Rs = radii[a] + R[dj]
             if not d > Rs * (1 + 1e-9) + m:
                 continue  # overlapping or touching: kept
             lmin = math.sqrt(max(d * d - Rs * Rs, 0.0)) * (1 - 1e-9)
             if Rs <= 0.19 * d and lmin >= wide[_eighth(dx, dy)] + 2 * m:
-                keep[a, j] = False  # (every bin of its cone has a smaller reach: no trigonometry)
+                keep[a, e] = False  # (every bin of its cone has a smaller reach: no trigonometry)
                 continue
             phi = math.atan2(dy, dx)
             al = math.asin(min(1.0, Rs / d)) + 1e-9
@@ -178,7 +182,7 @@ def candidate_mask(T, centers, radii, own, C, R, disks, m, keep):
                 v = Tm[b % bins]
                 if v > top:
                     top = v
-            keep[a, j] = lmin < top + 2 * m
+            keep[a, e] = lmin < top + 2 * m
 
 
 @njit(cache=True, nogil=True)

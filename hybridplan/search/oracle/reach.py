@@ -28,6 +28,8 @@ R_j``) points within ``asin((R_i + R_j) / d)`` of ``C_j - C_i`` and is at least 
 R_j)^2)`` long, so :func:`candidate_disks` keeps only the disks whose direction cone holds a bin of
 reach above that length (and, for a table with no open bin, only those within its largest finite
 reach: the far end of a segment of length ``L`` is at most ``sqrt(R_i^2 + L^2) + R_j`` from ``C_i``).
+Where that disc is a small part of the world, the compiled pass looks only at the disks a k-d tree
+finds in it (:func:`_near_candidates`): at 10 000 circles a table's candidates cost O(k), not O(n).
 """
 
 from __future__ import annotations
@@ -281,6 +283,43 @@ def candidate_disks(prob, T, center, radius, disks):
     return disks[j]
 
 
+#: a table's candidate disks are looked up in the k-d tree (:func:`_near_candidates`) when its
+#: largest reach's disc holds (by area) at most this share of the world's disks
+NEAR_SHARE = 0.1
+
+
+def _near_candidates(prob, T, centers, radii, disks, m):
+    """The disks of ``disks`` that :func:`.compiled.candidate_mask` looks at for each table, as
+    ``(first, count, col)``: table ``a``'s are ``disks[col[first[a]:first[a] + count[a]]]``, or every
+    disk where ``count[a] < 0``.
+
+    A table without an open bin keeps no disk beyond ``rho = sqrt(R^2 + tf^2) + Rmax + 2 m`` (``tf``
+    its largest reach): where that disc holds (by area) at most :data:`NEAR_SHARE` of the world's
+    disks, its candidates are those the k-d tree of the disk centres finds within ``rho`` widened
+    against rounding (the mask tests ``rho`` itself); the other tables look at every disk.
+    """
+    nd, nj = len(T), len(disks)
+    first, count = np.zeros(nd, dtype=np.int64), np.full(nd, -1, dtype=np.int64)
+    tf = np.maximum(T[:, :, 0], T[:, :, 1]).max(axis=1)
+    rho = np.sqrt(radii * radii + tf * tf) + float(prob.R.max()) + 2 * m
+    x0, y0, x1, y1 = prob.bounds
+    share = np.pi * rho * rho / max((x1 - x0) * (y1 - y0), 1e-300)
+    near = np.nonzero(np.isfinite(rho) & (share < NEAR_SHARE))[0]
+    if not len(near):
+        return first, count, np.zeros(0, dtype=np.int64)
+    pos = np.full(prob.m, -1, dtype=np.int64)
+    pos[disks] = np.arange(nj)
+    found = _trees(prob)[1].query_ball_point(centers[near], rho[near] * (1 + 1e-9) + 1e-9 * prob.scale)
+    parts, n = [], 0
+    for a, idx in zip(near.tolist(), found):
+        p = pos[np.asarray(idx, dtype=np.int64)]
+        p = p[p >= 0]
+        parts.append(p)
+        first[a], count[a] = n, len(p)
+        n += len(p)
+    return first, count, np.concatenate(parts)
+
+
 def candidate_pairs(prob, T, centers, radii, own, disks=None):
     """:func:`candidate_disks` of several tables at once: the pairs ``(a, j)`` (sorted) such that
     table ``a`` (centre ``centers[a]``, radius ``radii[a]``, disk ``own[a]`` or -1) may have a row
@@ -303,9 +342,13 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
     if use_compiled(prob):
         from .compiled import candidate_mask
 
-        keep = np.empty((nd, len(disks)), dtype=bool)
-        candidate_mask(T, np.ascontiguousarray(centers, dtype=float), np.ascontiguousarray(radii, dtype=float),
-                       np.asarray(own, dtype=np.int64), prob.C, prob.R, np.asarray(disks, dtype=np.int64), m, keep)
+        disks = np.asarray(disks, dtype=np.int64)
+        centers = np.ascontiguousarray(centers, dtype=float)
+        radii = np.ascontiguousarray(radii, dtype=float)
+        first, count, col = _near_candidates(prob, T, centers, radii, disks, m)
+        keep = np.zeros((nd, len(disks)), dtype=bool)
+        candidate_mask(T, centers, radii, np.asarray(own, dtype=np.int64), prob.C, prob.R, disks, first, count, col,
+                       m, keep)
         return np.nonzero(keep)
     keep = np.ones((nd, len(disks)), dtype=bool)
     ab = np.nonzero(~np.isinf(T).all(axis=(1, 2)))[0]
