@@ -740,6 +740,59 @@ def test_lazy_search_builds_few_arc_tables():
     assert 0 < prob.arcs.n_slots < prob.m // 10
 
 
+def test_tangent_senses_are_the_cross_products():
+    """The rotation senses the lazy search gives its rows (from the bitangents' types and the point
+    tangents' sets, :func:`.geometry.bitangent_senses`) are the signs of ``cross(u(theta), w)`` at
+    each tangent point, ``w`` the segment's direction, on random pairs of disks (all four types)."""
+    from hybridplan.search.oracle import geometry
+
+    rng = np.random.default_rng(7)
+    n = 400
+    C = rng.uniform(0, 50, size=(2 * n, 2))
+    R = rng.uniform(0.1, 3.0, size=2 * n)
+    I, J = np.arange(n), np.arange(n, 2 * n)
+    lo, hi, typ, t_lo, t_hi = geometry._bitangent_angles(C, R, I, J)
+    P = C[lo] + R[lo][:, None] * geometry._unit(t_lo)
+    Q = C[hi] + R[hi][:, None] * geometry._unit(t_hi)
+    w = Q - P
+    well = np.hypot(w[:, 0], w[:, 1]) > 1e-3
+    s_lo, s_hi = geometry.bitangent_senses(typ, R[lo], R[hi])
+    cross = lambda th, d: np.cos(th) * d[:, 1] - np.sin(th) * d[:, 0]  # noqa: E731
+    assert np.array_equal(s_lo[well], (cross(t_lo, w) > 0)[well].astype(np.int8))
+    assert np.array_equal(s_hi[well], (cross(t_hi, w) > 0)[well].astype(np.int8))
+    assert set(typ[well].tolist()) == {0, 1, 2, 3} and set(s_lo.tolist()) == {0, 1}
+    # the tangents from a point: the sense at the tangent point of the segment from the point
+    Pt = np.array([25.0, 25.0])
+    far = np.nonzero(np.hypot(*(C - Pt).T) > R + 1e-3)[0]
+    Qt, d, th, sense = geometry._point_tangents(Pt, C, R, far, sense=True)
+    assert np.array_equal(sense, (cross(th, Qt - Pt) > 0).astype(np.int8))
+    assert set(sense.tolist()) == {0, 1}
+
+
+@pytest.mark.parametrize("c", [0.0, 0.3, 0.5])
+def test_lazy_equals_full_with_ends_on_grown_circles(c):
+    """Start and goal on the grown boundaries of circles (contact is legal): their tangents there have
+    length zero, and the senses (both ways round) must come from the geometry, not from the points.
+    The lazy search, which expands a node only in its sense, gives the full graph's length."""
+    circles = (Circle((5.0, 5.0), 2.0), Circle((15.0, 5.5), 2.5), Circle((10.0, 5.3), 1.5))
+    r0, r1 = 2.0 + c, 2.5 + c
+    detours = 0
+    for a0, a1 in ((0.0, math.pi), (0.5, 2.5), (-0.4, 3.6), (math.pi / 2, math.pi / 2), (2.0, 1.0)):
+        sc = None
+        for nudge in (0.0, 1e-12):  # (where rounding puts the point a hair inside, it is refused)
+            start = (5.0 + (r0 + nudge) * math.cos(a0), 5.0 + (r0 + nudge) * math.sin(a0))
+            goal = (15.0 + (r1 + nudge) * math.cos(a1), 5.5 + (r1 + nudge) * math.sin(a1))
+            try:
+                sc = Scenario("contact-ends", World((0.0, 0.0, 20.0, 11.0), circles), start, goal, clearance=c)
+                break
+            except ScenarioError:
+                continue
+        full = _same_answer(sc)
+        assert full.solved
+        detours += full.length > math.dist(start, goal) + 1e-3
+    assert detours >= 3  # not straight lines
+
+
 @pytest.mark.parametrize("sc_args", [(400, 0, 0.0), (300, 3, 0.4)])
 def test_dominance_pruning_changes_no_answer(sc_args, monkeypatch):
     """Skipping nodes dominated along a free arc gives the same length (and status) as expanding
