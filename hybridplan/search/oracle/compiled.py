@@ -117,9 +117,12 @@ def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, ke
     comes all False): table ``a`` looks at the disks ``disks[col[first[a]:first[a] + count[a]]]``,
     or at every disk of ``disks`` where ``count[a] < 0`` (:func:`.reach._near_candidates`).
 
-    Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach (when no bin
-    is open) or every bin of its direction cone (widened by two bins either way) has a reach below
-    the shortest segment to it; disks that overlap or touch the table's are kept, its own disk is not.
+    Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach and no bin
+    of its direction cone is open, or every bin of that cone (widened by two bins either way) has a
+    reach below the shortest segment to it; disks that overlap or touch the table's are kept, its
+    own disk is not. Beyond the largest finite reach, a disk that meets no *wedge* of open bins
+    (widened by bins against rounding) has no open bin in its cone: it is dropped without a square
+    root or trigonometry (:func:`_open_wedges`, :func:`_in_wedges`).
     """
     nd, bins = T.shape[0], T.shape[1]
     dpsi = 2.0 * math.pi / bins
@@ -127,14 +130,18 @@ def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, ke
     Tm = np.empty(bins)
     sector = bins // 8
     wide = np.empty(8)
+    wedges = np.empty((_WEDGES, 4))
     for a in range(nd):
         bounded = False
         tf = -np.inf
+        t_fin = -np.inf
         for b in range(bins):
             v = max(T[a, b, 0], T[a, b, 1])
             Tm[b] = v
             if v != np.inf:
                 bounded = True
+                if v > t_fin:
+                    t_fin = v
             if v > tf:
                 tf = v
         # the largest reach over each eighth of the directions widened by half an eighth either
@@ -148,27 +155,43 @@ def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, ke
         every = count[a] < 0
         n_look = len(disks) if every else count[a]
         rho = math.sqrt(radii[a] * radii[a] + tf * tf) + Rmax + 2 * m if tf != np.inf else np.inf
+        is_open = bounded and tf == np.inf
+        rho_fin = math.sqrt(radii[a] * radii[a] + t_fin * t_fin) + Rmax + 2 * m if bounded else np.inf
+        n_wedges = _open_wedges(Tm, wedges) if is_open else -1
+        # (squared, widened against rounding: a disk beyond is surely beyond rho_fin)
+        far2 = rho_fin * rho_fin * (1 + 1e-12)
         cx, cy = centers[a, 0], centers[a, 1]
         for i in range(n_look):
             e = i if every else col[first[a] + i]
             dj = disks[e]
-            if dj == own[a]:
-                continue
-            keep[a, e] = True
-            if not bounded:
+            if dj == own[a] or not bounded:
+                keep[a, e] = dj != own[a]
                 continue
             dx = C[dj, 0] - cx
             dy = C[dj, 1] - cy
+            Rs = radii[a] + R[dj]
+            if n_wedges >= 0:
+                # the far disks that meet no wedge (and surely do not touch the table's), found
+                # without a square root: the tests below drop them as well
+                d2 = dx * dx + dy * dy
+                if d2 > far2:
+                    lim = Rs * (1 + 1e-9) + m
+                    if d2 > lim * lim * (1 + 1e-12) and not _in_wedges(dx, dy, Rs, wedges, n_wedges):
+                        continue
+            keep[a, e] = True
             d = math.hypot(dx, dy)
             if d > rho:
                 keep[a, e] = False
                 continue
-            Rs = radii[a] + R[dj]
             if not d > Rs * (1 + 1e-9) + m:
                 continue  # overlapping or touching: kept
             lmin = math.sqrt(max(d * d - Rs * Rs, 0.0)) * (1 - 1e-9)
             if Rs <= 0.19 * d and lmin >= wide[_eighth(dx, dy)] + 2 * m:
                 keep[a, e] = False  # (every bin of its cone has a smaller reach: no trigonometry)
+                continue
+            far = is_open and d > rho_fin
+            if far and n_wedges >= 0 and not _in_wedges(dx, dy, Rs, wedges, n_wedges):
+                keep[a, e] = False  # (far, and no open bin in its cone)
                 continue
             phi = math.atan2(dy, dx)
             al = math.asin(min(1.0, Rs / d)) + 1e-9
@@ -182,7 +205,62 @@ def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, ke
                 v = Tm[b % bins]
                 if v > top:
                     top = v
-            keep[a, e] = lmin < top + 2 * m
+            # (beyond the largest finite reach only an open bin reaches it)
+            keep[a, e] = lmin < top + 2 * m and not (far and top != np.inf)
+
+
+#: the most wedges of open bins a table is screened by (:func:`_open_wedges`)
+_WEDGES = 8
+
+
+@njit(cache=True, nogil=True)
+def _open_wedges(Tm, out):
+    """The runs of open bins of a reach table (``Tm``: the larger reach of the two sides, per bin)
+    as wedges of directions from its centre, widened by four bins either way (the cone test's two,
+    its rounding bin, and one more): rows ``(cos, sin)`` of their two edges in ``out``. Returns their
+    number, or -1 when they are more than :data:`_WEDGES` or one is as wide as 0.9 half-turns (no
+    screen then)."""
+    bins = len(Tm)
+    dpsi = 2.0 * math.pi / bins
+    pad = 4 * dpsi + 1e-9
+    start = -1
+    for b in range(bins):  # a run starts after a closed bin (so none wraps through the start)
+        if Tm[b] != np.inf:
+            start = b
+            break
+    if start < 0:
+        return -1
+    n = 0
+    b = 0
+    while b < bins:
+        if Tm[(start + b) % bins] != np.inf:
+            b += 1
+            continue
+        e = b
+        while e + 1 < bins and Tm[(start + e + 1) % bins] == np.inf:
+            e += 1
+        a0 = (start + b) * dpsi - pad
+        a1 = (start + e + 1) * dpsi + pad
+        if n == _WEDGES or a1 - a0 >= 0.9 * math.pi:
+            return -1
+        out[n, 0], out[n, 1] = math.cos(a0), math.sin(a0)
+        out[n, 2], out[n, 3] = math.cos(a1), math.sin(a1)
+        n += 1
+        b = e + 1
+    return n
+
+
+@njit(cache=True, nogil=True)
+def _in_wedges(dx, dy, rs, wedges, n):
+    """Whether the disk of radius ``rs`` centred at ``(dx, dy)`` (from the wedges' apex, farther than
+    ``rs``) may meet one of the ``n`` wedges (each narrower than half a turn): its centre is within
+    ``rs`` (and a rounding tolerance) of the inner side of both edges. The directions of a disk's
+    cone are those of the wedge it meets, so a disk that meets none has no open bin in its cone."""
+    tol = rs + 1e-9 * (abs(dx) + abs(dy))
+    for w in range(n):
+        if wedges[w, 0] * dy - wedges[w, 1] * dx >= -tol and dx * wedges[w, 3] - dy * wedges[w, 2] >= -tol:
+            return True
+    return False
 
 
 @njit(cache=True, nogil=True)

@@ -313,8 +313,7 @@ def _near_candidates(prob, T, centers, radii, disks, m):
     parts, n = [], 0
     for a, idx in zip(near.tolist(), found):
         p = pos[np.asarray(idx, dtype=np.int64)]
-        p = p[p >= 0]
-        parts.append(p)
+        parts.append(p[p >= 0])
         first[a], count[a] = n, len(p)
         n += len(p)
     return first, count, np.concatenate(parts)
@@ -386,6 +385,10 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
             np.maximum(lv[k - 1, :, :-w], lv[k - 1, :, w:], out=lv[k, :, :-w])
         top = np.maximum(lv[lev, ai, lo], lv[lev, ai, hi - (1 << lev) + 1])
         lmin = np.sqrt(np.maximum(df * df - Rf * Rf, 0.0)) * (1 - 1e-9)
-        keep[ab[ai], ji] = span | (lmin < top + 2 * m)
+        # beyond the largest finite reach only an open bin of its cone reaches a disk
+        t_fin = np.where(np.isinf(Tm), -np.inf, Tm).max(axis=1)
+        rho_fin = np.sqrt(radii[ab] ** 2 + t_fin * t_fin) + float(prob.R.max()) + 2 * m
+        far = df > rho_fin[ai]
+        keep[ab[ai], ji] = span | ((lmin < top + 2 * m) & ~(far & np.isfinite(top)))
     keep &= disks[None] != own[:, None]
     return np.nonzero(keep)
