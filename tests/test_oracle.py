@@ -697,11 +697,14 @@ def test_lazy_equals_full_with_reach_bounds_on_small_worlds(seed, monkeypatch):
 
 
 @pytest.mark.parametrize("k", range(5))
-def test_lazy_arc_runs_equal_eager_ones(k):
-    """Blocked runs built a few disks at a time, in random order, answer every free-point and
-    free-arc query like the runs of all disks built at once (the full graph's)."""
-    from hybridplan.search.oracle import problem
+@pytest.mark.parametrize("all_after", [2.0, 0.125])
+def test_lazy_arc_runs_equal_eager_ones(k, all_after, monkeypatch):
+    """Blocked runs built a few disks at a time, in random order (with ``ALL_AFTER = 0.125`` the
+    rest all at once when an eighth are built), answer every free-point and free-arc query like the
+    runs of all disks built at once (the full graph's)."""
+    from hybridplan.search.oracle import blocked_arcs, problem
 
+    monkeypatch.setattr(blocked_arcs, "ALL_AFTER", all_after)
     sc = list(_reach_worlds())[k]
     eager, _, _ = problem.prepare(sc, 1e-10)
     eager.arcs.build_all()
@@ -712,7 +715,10 @@ def test_lazy_arc_runs_equal_eager_ones(k):
     order = rng.permutation(m)
     for chunk in np.array_split(order[: m // 2], 7):
         lazy_.ensure_arcs(np.concatenate([chunk, chunk[:2]]))  # repeats are harmless
-    assert lazy_.arcs.n_slots == len(np.unique(order[: m // 2]))
+    if all_after > 1:
+        assert lazy_.arcs.n_slots == len(np.unique(order[: m // 2]))
+    else:
+        assert lazy_.arcs.built.all() and lazy_.arcs.n_slots == (~eager.is_point).sum()
     pos = np.nonzero(~eager.is_point)[0]
     disk = rng.choice(pos, 4000)
     th = rng.uniform(0, 2 * np.pi, 4000)
