@@ -3,7 +3,8 @@
 Scaling worlds: :func:`hybridplan.datasets.builtin.random_scenario` (100 x 100, radii 0.5-2.0, start
 and goal 5 % inside opposite corners) for each size and seed; from about 3000 circles these worlds are
 walled off (the answer is ``unreachable``, which the lazy search must prove by exhausting the start's
-component). Families (``--families``): :func:`hybridplan.datasets.family_scenario` for each seed, e.g.
+component); ``--coverage-sizes`` gives worlds of those sizes with the radii shrunk by
+``sqrt(n / 1000)``, the 1000-circle world's coverage (solvable at every size). Families (``--families``): :func:`hybridplan.datasets.family_scenario` for each seed, e.g.
 ``dense-1000``, ``maze``, ``rect-passages``, ``nonconvex``. Built-in worlds (``--builtins``):
 :func:`hybridplan.load_builtin` by name, e.g. ``seed-env1`` (one world each, the seeds ignored). Each world is solved once to warm up and
 then timed ``--repeats`` times with ``time.perf_counter``; prints a Markdown table of the median, min and
@@ -46,19 +47,20 @@ def _load_baseline(root):
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
-    return mod.shortest_path
+    return mod.shortest_path, mod.clear_caches
 
 
 def _time(sc, method, repeats, solvers):
-    """Times of each solver of ``solvers`` on ``sc``, run alternately; and their last results. Each
-    run starts from a fresh world (:func:`clear_caches`: no prepared problem of an earlier run)."""
-    for f in solvers:
+    """Times of each solver ``(shortest_path, clear_caches)`` of ``solvers`` on ``sc``, run
+    alternately; and their last results. Each run starts from a fresh world (the solver's own
+    ``clear_caches``: no prepared problem of an earlier run)."""
+    for f, _ in solvers:
         f(sc, method=method)  # warm-up (imports, caches)
     times = [[] for _ in solvers]
     res = [None] * len(solvers)
     for _ in range(repeats):
-        for k, f in enumerate(solvers):
-            clear_caches()
+        for k, (f, clear) in enumerate(solvers):
+            clear()
             t0 = time.perf_counter()
             res[k] = f(sc, method=method)
             times[k].append(time.perf_counter() - t0)
@@ -69,6 +71,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="timed runs per world (full graph, >= 1000 circles: at most 2)")
     ap.add_argument("--sizes", type=int, nargs="*", default=[100, 300, 1000, 3000, 10000])
+    ap.add_argument("--coverage-sizes", type=int, nargs="*", default=[3000, 10000],
+                    help="random worlds with the radii shrunk by sqrt(n / 1000): the 1000-circle world's coverage, "
+                         "solvable at every size")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--families", nargs="*", default=["dense-1000", "maze", "rect-passages", "nonconvex"])
     ap.add_argument("--builtins", nargs="*", default=[], help="built-in worlds by name (e.g. seed-env1)")
@@ -78,11 +83,13 @@ def main(argv=None) -> None:
     print(f"timing {sys.modules[shortest_path.__module__].__file__}"
           + (f" against {args.baseline}" if args.baseline else ""))
     print()
-    solvers = [shortest_path] + ([_load_baseline(args.baseline)] if args.baseline else [])
+    solvers = [(shortest_path, clear_caches)] + ([_load_baseline(args.baseline)] if args.baseline else [])
     extra = " base median ms | base status | base length | speed-up |" if args.baseline else ""
     print("| world | seed | method | median ms | min ms | max ms | nodes | edges | status | length |" + extra)
     print("|---|---:|---|---:|---:|---:|---:|---:|---|---:|" + ("---:|---|---:|---:|" if args.baseline else ""))
     groups = [(f"random-{n}", n, lambda n, s: random_scenario(n, seed=s)) for n in args.sizes]
+    groups += [(f"random-{n}-coverage", n, lambda n, s: random_scenario(
+        n, seed=s, radius_range=(0.5 * (1000 / n) ** 0.5, 2.0 * (1000 / n) ** 0.5))) for n in args.coverage_sizes]
     groups += [(f, 1000 if f == "dense-1000" else 0, lambda f, s: family_scenario(f, s)) for f in args.families]
     groups += [(b, -1, lambda b, s: load_builtin(b)) for b in args.builtins]
     summary = []

@@ -15,9 +15,11 @@ Prints Markdown tables, every measured figure beside its target; medians only, n
 2. OMPL RRT* (``method="rrtstar"``) at time limits 0.25, 0.5, 1, 2 and 5 s: its gap at 1 s and 5 s
    and the smallest of those limits at which it reaches the default method's gap on the same
    world and seed (or "not within 5 s"), on the built-ins, random and dense worlds and the grid maps;
-3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles:
-   the full graph, the lazy search with its compiled loops (the default) and with the NumPy passes in
-   the same run, and the first call in a fresh process (which loads Numba);
+3. the exact oracle alone (:func:`hybridplan.search.oracle.shortest_path`) at 1000 and 10 000 circles
+   (:data:`ORACLE_WORLDS`: at 10 000 both the default radii, whose goal is walled off, and radii
+   giving the 1000-circle world's coverage, with a path): the full graph, the lazy search with its
+   compiled loops (the default) and with the NumPy passes in the same run, and the first call in a
+   fresh process (which loads Numba);
 4. the PSO stage alone (``timings["pso"]``): the default method's where it ran, and the seed
    method's (``pso``, the seed paper's settings), compiled (the default) and with the NumPy kernels
    (``compiled=False``) in the same run, warm and in a fresh process (which loads Numba);
@@ -313,24 +315,41 @@ def _fresh_oracle_seconds(n: int, compiled: bool) -> float:
     return float(proc.stdout.strip().splitlines()[-1])
 
 
+#: the oracle's worlds: ``hp.random_scenario(n, seed=0, **kwargs)`` (label, n, kwargs, target). The
+#: default radii (0.5 to 2 in a 100 x 100 box) cover the box more than once at 10 000 circles: that
+#: world's goal is walled off (its search only proves it); the radii shrunk by sqrt(10) give it the
+#: coverage of the 1000-circle world, and a path
+ORACLE_WORLDS = (
+    ("1000", 1000, {}, "oracle 1000"),
+    ("10 000 (walled off)", 10_000, {}, "oracle 10000"),
+    ("10 000, radii / sqrt(10) (the 1000 world's coverage)", 10_000,
+     {"radius_range": (0.5 / 10 ** 0.5, 2.0 / 10 ** 0.5)}, "oracle 10000"),
+)
+
+
 def oracle_alone(args):
     from hybridplan.search.oracle import reach
 
     rows = []
-    for n, target in ((1000, TARGET["oracle 1000"]), (10_000, TARGET["oracle 10000"])):
+    for label, n, kwargs, key in ORACLE_WORLDS:
+        target = TARGET[key]
         t0 = time.perf_counter()
-        hp.random_scenario(n, seed=0)
+        hp.random_scenario(n, seed=0, **kwargs)
         gen = time.perf_counter() - t0
         if gen > 30:
-            rows.append([n, "default", f"skipped: the world took {gen:.0f} s to generate", "", ""])
+            rows.append([label, "default", f"skipped: the world took {gen:.0f} s to generate", "", ""])
             continue
         # the lazy search with its compiled loops (the default) and with the NumPy passes, in turn
-        for method, compiled, label in (("full", True, "`full`"), ("lazy", True, "`lazy` (default)"),
-                                        ("lazy", False, "`lazy`, NumPy passes (`reach.COMPILED = False`)")):
+        runs = (("full", True, "`full`"), ("lazy", True, "`lazy` (default)"),
+                ("lazy", False, "`lazy`, NumPy passes (`reach.COMPILED = False`)"))
+        if kwargs:  # (the full graph of a solvable 10 000-circle world: 2 * 10^8 candidate bitangents)
+            rows.append([label, "`full`", "not run (2 * 10^8 candidate bitangents)", "", ""])
+            runs = runs[1:]
+        for method, compiled, method_label in runs:
             times, res = [], []
 
             def once():
-                sc = hp.random_scenario(n, seed=0)
+                sc = hp.random_scenario(n, seed=0, **kwargs)
                 reach.COMPILED = compiled
                 oracle.clear_caches()
                 try:
@@ -342,18 +361,21 @@ def oracle_alone(args):
 
             _repeat(once, args.repeats, args.budget)
             r = res[0]
-            rows.append([n, label, _vs(_median(times), target),
+            rows.append([label, method_label, _vs(_median(times), target),
                          f"{'solved' if r.solved else 'no path'}" + (f", length {r.length:.3f}" if r.solved else ""),
                          len(times)])
     for compiled in (True, False):
         fresh = [_fresh_oracle_seconds(1000, compiled) for _ in range(args.cli_runs)]
-        rows.append([1000, "`lazy`, the first call in a fresh process" + (" (loads Numba)" if compiled else
+        rows.append(["1000", "`lazy`, the first call in a fresh process" + (" (loads Numba)" if compiled else
                                                                           ", NumPy passes"),
                      _ms(_median(fresh)), "", len(fresh)])
-    print("## The exact oracle alone (`hybridplan.search.oracle.shortest_path(hp.random_scenario(n, seed=0))`)\n")
+    print("## The exact oracle alone (`hybridplan.search.oracle.shortest_path(hp.random_scenario(n, seed=0, ...))`)\n")
+    print("At 10 000 circles the default radii (0.5 to 2 in the 100 x 100 box) cover the box more than once: the "
+          "goal is walled off and the search only proves it. The world with the radii shrunk by sqrt(10) has the "
+          "1000-circle world's coverage and a path.\n")
     print("In worlds with reach bounds (150 disks and more) the lazy search runs its hot loops compiled "
           "(Numba, `hybridplan.search.oracle.compiled`); the NumPy passes give the same path bit for bit.\n")
-    print(_table(["circles", "method", "median time", "result", "runs"], rows))
+    print(_table(["world (circles)", "method", "median time", "result", "runs"], rows))
     print()
 
 
