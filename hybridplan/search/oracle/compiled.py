@@ -375,18 +375,21 @@ def _cells_hit(ix0, iy0, ix1, iy1, ny, start, items, disk_rows, ax, ay, ux, uy, 
 
 
 @njit(cache=True, nogil=True)
-def arc_rows(theta, g, radius, sense, rn, ln, tc, left, right, beg, end, length, h, dsense, best, sweep, cost,
-             fc, ok):
+def arc_rows(theta, g, radius, sense, run_start, key, tc, left, right, beg, end, length, h, dsense, best, sweep,
+             cost, fc, ok):
     """:meth:`.lazy._Lazy.arc_sweeps` and the costs of an expansion, in place, for a node at angle
     ``theta`` (cost ``g``) on a disk of ``radius``, turning in ``sense`` (1 counter-clockwise, 0
     clockwise): per row, the signed sweep of the arc that way to its tangent point, its cost
     ``radius |sweep|``, the least ``g + cost`` in ``best[sense]`` (free arcs only), the key
     ``f = g + cost + length + h``, and ``ok``: the arc is free and the row leaves in ``sense``.
 
-    ``rn`` / ``ln``: the blocked runs starting after / from the node's key; a row's ``left`` /
-    ``right`` those of its tangent point's, ``beg`` / ``end`` the disk's first and last run.
+    ``key``: the node's key among the blocked runs' starts ``run_start`` (:meth:`.lazy._Lazy.run_keys`
+    finds where it falls: ``rn`` / ``ln`` here); a row's ``left`` / ``right`` are those of its
+    tangent point's, ``beg`` / ``end`` the disk's first and last run.
     """
     two_pi = 2.0 * math.pi
+    rn = np.searchsorted(run_start, key, side="right")
+    ln = np.searchsorted(run_start, key, side="left")
     for i in range(len(tc)):
         t = tc[i]
         if sense == 1:

@@ -207,9 +207,9 @@ class _Lazy:
                         if compiled:
                             sweep, cost, fc = np.empty((3, len(t.theta)))
                             ok = np.empty(len(t.theta), dtype=bool)
-                            rn, ln = self.run_keys(disk, theta)
-                            arc_rows(theta, g, R[disk], sense, rn, ln, t.theta, t.left, t.right, t.beg, t.end,
-                                     t.length, t.h, t.dsense, t.best, sweep, cost, fc, ok)
+                            arc_rows(theta, g, R[disk], sense, prob.run_start, prob.arc_base(disk) + theta,
+                                     t.theta, t.left, t.right, t.beg, t.end, t.length, t.h, t.dsense, t.best,
+                                     sweep, cost, fc, ok)
                         else:
                             sweep, ok = self.arc_sweeps(t, disk, theta, sense)
                             cost = R[disk] * np.abs(sweep)
@@ -218,8 +218,8 @@ class _Lazy:
                             ok &= t.dsense == sense
                 if fc is None:
                     fc = g + cost + t.length + t.h
-                rows = np.nonzero(ok)[0]
-                order = rows[np.argsort(fc[rows], kind="stable")]
+                rows = ok.nonzero()[0]
+                order = rows[fc[rows].argsort(kind="stable")]
                 st = [t, order, fc[order], sweep, cost, 0]
                 states[node] = st
             else:
@@ -227,7 +227,7 @@ class _Lazy:
             g = best[node]
             t, order, fs, sweep, cost, cur = st
             n = len(order)
-            stop = int(np.searchsorted(fs, f, side="right"))
+            stop = int(fs.searchsorted(f, side="right"))
             stop = min(n, max(stop, cur + _MIN_BATCH))
             rows = self.test(t, order[cur:stop])
             st[5] = stop
