@@ -756,6 +756,7 @@ def test_tangent_senses_are_the_cross_products():
     n = 400
     C = rng.uniform(0, 50, size=(2 * n, 2))
     R = rng.uniform(0.1, 3.0, size=2 * n)
+    R[rng.uniform(size=2 * n) < 0.2] = 0.0  # point-disks (polygon vertices at clearance 0) too
     I, J = np.arange(n), np.arange(n, 2 * n)
     lo, hi, typ, t_lo, t_hi = geometry._bitangent_angles(C, R, I, J)
     P = C[lo] + R[lo][:, None] * geometry._unit(t_lo)
@@ -764,15 +765,20 @@ def test_tangent_senses_are_the_cross_products():
     well = np.hypot(w[:, 0], w[:, 1]) > 1e-3
     s_lo, s_hi = geometry.bitangent_senses(typ, R[lo], R[hi])
     cross = lambda th, d: np.cos(th) * d[:, 1] - np.sin(th) * d[:, 0]  # noqa: E731
-    assert np.array_equal(s_lo[well], (cross(t_lo, w) > 0)[well].astype(np.int8))
-    assert np.array_equal(s_hi[well], (cross(t_hi, w) > 0)[well].astype(np.int8))
-    assert set(typ[well].tolist()) == {0, 1, 2, 3} and set(s_lo.tolist()) == {0, 1}
+    for s, th, r in ((s_lo, t_lo, R[lo]), (s_hi, t_hi, R[hi])):
+        disk = well & (r > 0)
+        assert np.array_equal(s[disk], (cross(th, w) > 0)[disk].astype(np.int8))
+        assert (s[r == 0] == -1).all() and (r == 0).any()
+    # every type, with and without a point-disk at the other end, and both senses occur
+    assert set(typ[well & (R[lo] > 0) & (R[hi] > 0)].tolist()) == {0, 1, 2, 3}
+    assert set(typ[well & (R[lo] == 0) & (R[hi] > 0)].tolist()) == {0, 1} and set(s_lo.tolist()) == {-1, 0, 1}
     # the tangents from a point: the sense at the tangent point of the segment from the point
     Pt = np.array([25.0, 25.0])
     far = np.nonzero(np.hypot(*(C - Pt).T) > R + 1e-3)[0]
     Qt, d, th, sense = geometry._point_tangents(Pt, C, R, far, sense=True)
-    assert np.array_equal(sense, (cross(th, Qt - Pt) > 0).astype(np.int8))
-    assert set(sense.tolist()) == {0, 1}
+    disk = R[d] > 0
+    assert np.array_equal(sense[disk], (cross(th, Qt - Pt) > 0)[disk].astype(np.int8))
+    assert set(sense[disk].tolist()) == {0, 1} and (sense[~disk] == -1).all() and (~disk).any()
 
 
 @pytest.mark.parametrize("c", [0.0, 0.3, 0.5])
@@ -1076,3 +1082,7 @@ def test_the_tree_lookup_of_candidates_keeps_the_search(monkeypatch):
     assert (count >= 0).sum() >= 12 and count.max() < prob.m // 8
     fast, ref = _both_ways(monkeypatch, lambda: reach.candidate_pairs(prob, T, C, R, disks))
     assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1]) and len(ref[0]) > 24
+    # and among a subset of the disks (every third, shuffled)
+    some = np.random.default_rng(1).permutation(np.arange(0, prob.m, 3))
+    fast, ref = _both_ways(monkeypatch, lambda: reach.candidate_pairs(prob, T, C, R, disks, some))
+    assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1]) and len(ref[0]) > 8

@@ -30,6 +30,8 @@ reach above that length (and, for a table with no open bin, only those within it
 reach: the far end of a segment of length ``L`` is at most ``sqrt(R_i^2 + L^2) + R_j`` from ``C_i``).
 Where that disc is a small part of the world, the compiled pass looks only at the disks a k-d tree
 finds in it (:func:`_near_candidates`): at 10 000 circles a table's candidates cost O(k), not O(n).
+With an open bin, a disk beyond the disc of the largest *finite* reach is kept only if its cone holds
+an open bin (the compiled pass drops the others by the wedges of open bins, without trigonometry).
 """
 
 from __future__ import annotations
@@ -313,7 +315,8 @@ def _near_candidates(prob, T, centers, radii, disks, m):
     parts, n = [], 0
     for a, idx in zip(near.tolist(), found):
         p = pos[np.asarray(idx, dtype=np.int64)]
-        parts.append(p[p >= 0])
+        p = p[p >= 0]  # (the disks of ``disks`` only)
+        parts.append(p)
         first[a], count[a] = n, len(p)
         n += len(p)
     return first, count, np.concatenate(parts)
