@@ -746,46 +746,11 @@ def test_lazy_search_builds_few_arc_tables():
     assert 0 < prob.arcs.n_slots < prob.m // 10
 
 
-def test_tangent_senses_are_the_cross_products():
-    """The rotation senses the lazy search gives its rows (from the bitangents' types and the point
-    tangents' sets, :func:`.geometry.bitangent_senses`) are the signs of ``cross(u(theta), w)`` at
-    each tangent point, ``w`` the segment's direction, on random pairs of disks (all four types)."""
-    from hybridplan.search.oracle import geometry
-
-    rng = np.random.default_rng(7)
-    n = 400
-    C = rng.uniform(0, 50, size=(2 * n, 2))
-    R = rng.uniform(0.1, 3.0, size=2 * n)
-    R[rng.uniform(size=2 * n) < 0.2] = 0.0  # point-disks (polygon vertices at clearance 0) too
-    I, J = np.arange(n), np.arange(n, 2 * n)
-    lo, hi, typ, t_lo, t_hi = geometry._bitangent_angles(C, R, I, J)
-    P = C[lo] + R[lo][:, None] * geometry._unit(t_lo)
-    Q = C[hi] + R[hi][:, None] * geometry._unit(t_hi)
-    w = Q - P
-    well = np.hypot(w[:, 0], w[:, 1]) > 1e-3
-    s_lo, s_hi = geometry.bitangent_senses(typ, R[lo], R[hi])
-    cross = lambda th, d: np.cos(th) * d[:, 1] - np.sin(th) * d[:, 0]  # noqa: E731
-    for s, th, r in ((s_lo, t_lo, R[lo]), (s_hi, t_hi, R[hi])):
-        disk = well & (r > 0)
-        assert np.array_equal(s[disk], (cross(th, w) > 0)[disk].astype(np.int8))
-        assert (s[r == 0] == -1).all() and (r == 0).any()
-    # every type, with and without a point-disk at the other end, and both senses occur
-    assert set(typ[well & (R[lo] > 0) & (R[hi] > 0)].tolist()) == {0, 1, 2, 3}
-    assert set(typ[well & (R[lo] == 0) & (R[hi] > 0)].tolist()) == {0, 1} and set(s_lo.tolist()) == {-1, 0, 1}
-    # the tangents from a point: the sense at the tangent point of the segment from the point
-    Pt = np.array([25.0, 25.0])
-    far = np.nonzero(np.hypot(*(C - Pt).T) > R + 1e-3)[0]
-    Qt, d, th, sense = geometry._point_tangents(Pt, C, R, far, sense=True)
-    disk = R[d] > 0
-    assert np.array_equal(sense[disk], (cross(th, Qt - Pt) > 0)[disk].astype(np.int8))
-    assert set(sense[disk].tolist()) == {0, 1} and (sense[~disk] == -1).all() and (~disk).any()
-
-
 @pytest.mark.parametrize("c", [0.0, 0.3, 0.5])
 def test_lazy_equals_full_with_ends_on_grown_circles(c):
     """Start and goal on the grown boundaries of circles (contact is legal): their tangents there have
-    length zero, and the senses (both ways round) must come from the geometry, not from the points.
-    The lazy search, which expands a node only in its sense, gives the full graph's length."""
+    length zero and the path may leave either way round. The lazy search gives the full graph's
+    length (and a real detour in most of them)."""
     circles = (Circle((5.0, 5.0), 2.0), Circle((15.0, 5.5), 2.5), Circle((10.0, 5.3), 1.5))
     r0, r1 = 2.0 + c, 2.5 + c
     detours = 0

@@ -375,13 +375,11 @@ def _cells_hit(ix0, iy0, ix1, iy1, ny, start, items, disk_rows, ax, ay, ux, uy, 
 
 
 @njit(cache=True, nogil=True)
-def arc_rows(theta, g, radius, sense, run_start, key, tc, left, right, beg, end, length, h, dsense, best, sweep,
-             cost, fc, ok):
+def arc_rows(theta, g, radius, run_start, key, tc, left, right, beg, end, length, h, best, sweep, cost, fc, ok):
     """:meth:`.lazy._Lazy.arc_sweeps` and the costs of an expansion, in place, for a node at angle
-    ``theta`` (cost ``g``) on a disk of ``radius``, turning in ``sense`` (1 counter-clockwise, 0
-    clockwise): per row, the signed sweep of the arc that way to its tangent point, its cost
-    ``radius |sweep|``, the least ``g + cost`` in ``best[sense]`` (free arcs only), the key
-    ``f = g + cost + length + h``, and ``ok``: the arc is free and the row leaves in ``sense``.
+    ``theta`` (cost ``g``) on a disk of ``radius``: per row, the signed sweep of the shorter free arc
+    to its tangent point (``ok``: some arc is free), its cost ``radius |sweep|``, the least
+    ``g + cost`` in ``best`` (free arcs only) and the key ``f = g + cost + length + h``.
 
     ``key``: the node's key among the blocked runs' starts ``run_start`` (:meth:`.lazy._Lazy.run_keys`
     finds where it falls: ``rn`` / ``ln`` here); a row's ``left`` / ``right`` are those of its
@@ -392,26 +390,25 @@ def arc_rows(theta, g, radius, sense, run_start, key, tc, left, right, beg, end,
     ln = np.searchsorted(run_start, key, side="left")
     for i in range(len(tc)):
         t = tc[i]
-        if sense == 1:
-            if t >= theta:
-                free = left[i] == rn
-                s = t - theta
-            else:
-                free = rn == end and left[i] == beg
-                s = t + two_pi - theta
+        if t >= theta:
+            ccw_ok = left[i] == rn
+            ccw = t - theta
         else:
-            if theta >= t:
-                free = ln == right[i]
-                s = -(theta - t)
-            else:
-                free = right[i] == end and ln == beg
-                s = -(theta + two_pi - t)
+            ccw_ok = rn == end and left[i] == beg
+            ccw = t + two_pi - theta
+        if theta >= t:
+            cw_ok = ln == right[i]
+            cw = theta - t
+        else:
+            cw_ok = right[i] == end and ln == beg
+            cw = theta + two_pi - t
+        s = ccw if ccw_ok and (not cw_ok or ccw <= cw) else -cw
         c = radius * abs(s)
         sweep[i] = s
         cost[i] = c
-        if free:
-            best[sense, i] = min(best[sense, i], g + c)
-        ok[i] = free and dsense[i] == sense
+        ok[i] = ccw_ok or cw_ok
+        if ok[i]:
+            best[i] = min(best[i], g + c)
         fc[i] = g + c + length[i] + h[i]
 
 

@@ -110,13 +110,11 @@ def _circle_segment_angles(o, r, a, b):
 # ------------------------------------------------------------------------------------------------
 # tangents
 # ------------------------------------------------------------------------------------------------
-def _point_tangents(P, C, R, disks, sense=False):
+def _point_tangents(P, C, R, disks):
     """Tangent segments from point ``P`` to disks (indices ``disks``): (Q, disk, theta).
 
     The tangents at ``phi + al`` of every disk first, then those at ``phi - al`` (a point-disk has
-    one tangent, to itself); both sets are computed in one array and selected with one mask. With
-    ``sense``, a fourth array: the rotation sense at ``Q`` of the segment ``P -> Q``, 1 (counter-
-    clockwise) for the first set, 0 for the second (see :func:`bitangent_senses`), -1 on a point-disk."""
+    one tangent, to itself); both sets are computed in one array and selected with one mask."""
     Cd, Rd = C[disks], R[disks]
     v = P - Cd
     d = np.linalg.norm(v, axis=1)
@@ -126,26 +124,7 @@ def _point_tangents(P, C, R, disks, sense=False):
     th = np.mod(np.stack([phi + al, phi - al]), _TWO_PI)
     sgn, col = np.nonzero(np.stack([ok, ok & (Rd != 0)]))
     th = th[sgn, col]
-    out = Cd[col] + Rd[col][:, None] * _unit(th), disks[col], th
-    if sense:
-        return out + (np.where(Rd[col] > 0, 1 - sgn, -1).astype(np.int8),)
-    return out
-
-
-def bitangent_senses(typ, R_lo, R_hi):
-    """Rotation senses of the bitangents of types ``typ`` (:func:`_bitangent_angles`) travelled
-    from the lower disk to the higher one: ``(at the lower, at the higher)``, 1 counter-clockwise,
-    0 clockwise, -1 at a point-disk (radius 0). Travelled the other way both senses flip.
-
-    A tangent segment leaving a circle at ``P = C + R u(theta)`` in direction ``w`` turns about it
-    counter-clockwise when ``cross(u(theta), w) > 0``. The outer types have the same normal at both
-    ends and run along ``u(theta -+ pi / 2)`` (type 0: clockwise at both, type 1: counter-clockwise);
-    the inner ones have opposite normals (type 2: clockwise, then counter-clockwise; type 3 the
-    reverse). Taken from the type, not from the points, so a very short segment gets them right.
-    """
-    lo = (typ % 2).astype(np.int8)
-    hi = lo ^ (typ >= 2).astype(np.int8)
-    return np.where(R_lo > 0, lo, -1).astype(np.int8), np.where(R_hi > 0, hi, -1).astype(np.int8)
+    return Cd[col] + Rd[col][:, None] * _unit(th), disks[col], th
 
 
 def _bitangent_angles(C, R, I, J, tag=None):

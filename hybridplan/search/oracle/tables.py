@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit, bitangent_senses
+from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit
 from . import reach
 from .reach import _trees, candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
 
@@ -34,7 +34,7 @@ def reach_active(prob):
     """Whether the tables of ``prob`` are pruned by reach bounds (enough disks, some circles)."""
     return prob.m >= reach.MIN_DISKS and prob.ncirc > 0
 #: the per-row arrays of a table
-_ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own", "dsense", "tsense")
+_ROWS = ("theta", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "seg", "A", "B", "own")
 
 
 def _bitangents_of(C, R, i, J):
@@ -48,12 +48,10 @@ def _bitangents_of(C, R, i, J):
 
 
 class _Table:
-    """Candidate tangent segments leaving one disk (or the start), both tangent points free; per row
-    ``dsense`` / ``tsense``: the rotation sense of the segment at its tangent point on this disk and
-    at its far one (1 counter-clockwise, 0 clockwise, -1 at a point-disk, the start or the goal)."""
+    """Candidate tangent segments leaving one disk (or the start), both tangent points free."""
 
     __slots__ = ("theta", "left", "right", "length", "tgt", "tgt_disk", "tgt_theta", "dep", "arr", "h",
-                 "seg", "A", "B", "status", "beg", "end", "own", "best", "row_of", "dsense", "tsense")
+                 "seg", "A", "B", "status", "beg", "end", "own", "best", "row_of")
 
 
 def _prefilter(prob, rows, reachable):
@@ -147,10 +145,9 @@ def _near_blocked(prob, a, A, B, Cd, dist, idx, rmax, pad):
 def _finish(t, G, n):
     t.h = np.linalg.norm(t.arr - G, axis=1)
     t.status = np.full(n, -1, dtype=np.int8)
-    # best[s, r]: the least g + arc with which an expanded node of this disk turning in sense s
-    # reaches the tangent point of row r; row_of: the row whose own end is a given node (see
-    # :meth:`.lazy._Lazy.search`)
-    t.best = np.full((2, n), math.inf)
+    # best[r]: the least g + arc with which an expanded node of this disk reaches the tangent
+    # point of row r; row_of: the row whose own end is a given node (see :meth:`.lazy._Lazy.search`)
+    t.best = np.full(n, math.inf)
     return t
 
 
@@ -233,10 +230,9 @@ def build_tables(lz, disks):
     A = np.where(i_lo[:, None], dep, arr)
     B = np.where(i_lo[:, None], arr, dep)
     # the goal's tangents of the disks (segment from G to the tangent point, as in the full graph)
-    s_lo, s_hi = bitangent_senses(typ, R[lo], R[hi])
-    gq, gd, gt, gs = _point_tangents(G, C, R, disks, sense=True)
+    gq, gd, gt = _point_tangents(G, C, R, disks)
     okg = prob.ends_valid(gd, gt)
-    gq, gd, gt, gs = gq[okg], gd[okg], gt[okg], gs[okg]
+    gq, gd, gt = gq[okg], gd[okg], gt[okg]
     where = np.full(m, -1, dtype=np.int64)
     where[disks] = np.arange(nd)
     ga = where[gd]
@@ -256,8 +252,6 @@ def build_tables(lz, disks):
         "A": np.concatenate([A, Gs]),
         "B": np.concatenate([B, gq]),
         "a": np.concatenate([a, ga]),
-        "dsense": np.concatenate([np.where(i_lo, s_lo, _flip(s_hi)), _flip(gs)]),
-        "tsense": np.concatenate([np.where(i_lo, s_hi, _flip(s_lo)), np.full(ng, -1, dtype=np.int8)]),
     }
     if active:
         # (the bitangent rows passed this test above, with the same points: only the goal's)
@@ -287,18 +281,13 @@ def build_tables(lz, disks):
         n = s1 - s0
         t.h = h[s0:s1]
         t.status = rows["status"][s0:s1]
-        t.best = np.full((2, n), math.inf)
+        t.best = np.full(n, math.inf)
         if pos[k]:
             t.left, t.right, t.beg, t.end = left[s0:s1], right[s0:s1], beg[k], end[k]
             t.row_of = dict(zip(t.own.tolist(), range(n)))
         else:
             t.row_of = {}
         lz.tables[disk] = t
-
-
-def _flip(sense):
-    """The senses of segments travelled the other way (-1, a point-disk's, stays)."""
-    return np.where(sense >= 0, 1 - sense, -1).astype(np.int8)
 
 
 def _goal_keys(lz, gd):
@@ -321,19 +310,19 @@ def start_table(lz):
     # (without reach bounds every disk is a candidate and every row within reach)
     T = reach_table(prob, S, 0.0) if reach_active(prob) else None
     if m and T is None:
-        Qs, ds, ts, ss = _point_tangents(S, C, R, np.arange(m), sense=True)
+        Qs, ds, ts = _point_tangents(S, C, R, np.arange(m))
         ok = prob.ends_valid(ds, ts)
-        Qs, ds, ts, ss = Qs[ok], ds[ok], ts[ok], ss[ok]
+        Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
     elif m:
         from .reach import candidate_disks
 
-        Qs, ds, ts, ss = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)), sense=True)
+        Qs, ds, ts = _point_tangents(S, C, R, candidate_disks(prob, T, S, 0.0, np.arange(m)))
         # within reach first: the end test builds the blocked runs of the disks it looks at
         ok = rows_reachable(prob, T, S, np.repeat(S[None], len(Qs), axis=0), Qs)
         ok[ok] = prob.ends_valid(ds[ok], ts[ok])
-        Qs, ds, ts, ss = Qs[ok], ds[ok], ts[ok], ss[ok]
+        Qs, ds, ts = Qs[ok], ds[ok], ts[ok]
     else:
-        Qs, ds, ts, ss = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.int8)
+        Qs, ds, ts = np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
     n = len(Qs)
     seg = lz.kS + np.arange(n + 1)
     dep = np.repeat(S[None], n + 1, axis=0)
@@ -347,8 +336,6 @@ def start_table(lz):
         "length": np.linalg.norm(arr - dep, axis=1),
         "seg": seg,
         "own": np.full(n + 1, -1),
-        "dsense": np.full(n + 1, -1, dtype=np.int8),
-        "tsense": np.concatenate([ss, [-1]]).astype(np.int8),
     }
     rows = _prefilter(prob, rows, np.ones(n + 1, dtype=bool) if T is None else rows_reachable(prob, T, S, dep, arr))
     for name in _ROWS:
