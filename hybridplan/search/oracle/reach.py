@@ -286,7 +286,7 @@ def candidate_disks(prob, T, center, radius, disks):
 
 
 #: a table's candidate disks are looked up in the k-d tree (:func:`_near_candidates`) when its
-#: largest reach's disc holds (by area) at most this share of the world's disks
+#: largest reach's disc covers less than this share of the bounds' area
 NEAR_SHARE = 0.1
 
 
@@ -296,9 +296,9 @@ def _near_candidates(prob, T, centers, radii, disks, m):
     disk where ``count[a] < 0``.
 
     A table without an open bin keeps no disk beyond ``rho = sqrt(R^2 + tf^2) + Rmax + 2 m`` (``tf``
-    its largest reach): where that disc holds (by area) at most :data:`NEAR_SHARE` of the world's
-    disks, its candidates are those the k-d tree of the disk centres finds within ``rho`` widened
-    against rounding (the mask tests ``rho`` itself); the other tables look at every disk.
+    its largest reach): where that disc covers less than :data:`NEAR_SHARE` of the bounds' area,
+    its candidates are those the k-d tree of the disk centres finds within ``rho`` widened against
+    rounding (the mask tests ``rho`` itself); the other tables look at every disk.
     """
     nd, nj = len(T), len(disks)
     first, count = np.zeros(nd, dtype=np.int64), np.full(nd, -1, dtype=np.int64)
