@@ -9,22 +9,21 @@ per element:
   interval (widened by a bin either way against rounding) with the exact cover conditions, the
   least ``tau + slack`` kept per bin (as ``np.minimum.at`` does); :func:`open_counts` the open bins
   left after a round;
-- :func:`candidate_mask`: :func:`.reach.candidate_pairs`, the largest reach over a disk's direction
-  cone read by a loop over the cone's bins instead of a sparse table of window maxima (the same
-  maximum), after a screen by the widened eighth of the turn that holds the cone; a table without
-  an open bin looks only at the disks the k-d tree finds within its largest reach;
-- :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`;
+- :func:`.compiled_candidates.kept_pairs` (a module of its own): :func:`.reach.candidate_pairs`;
+- :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`; :func:`rows_maybe_within_reach`, a
+  screen before it that needs no tangent point (it drops only rows the exact test drops);
 - :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
 - :func:`segments_hit` and :func:`points_in_circles`: the grown circles' part of
   :meth:`.problem._Problem.segments_free_batch` and :meth:`.problem._Problem.points_blocked`;
-- :func:`arc_rows`: :meth:`.lazy._Lazy.arc_sweeps` and an expansion's costs and keys.
+- :func:`arc_rows`: :meth:`.lazy._Lazy.arc_sweeps` and an expansion's costs, keys and order.
 
 They compute the same conditions with the same arithmetic (no fast-math, so no fused products), so
 the tables, the collision answers and the path are the NumPy passes' bit for bit. The directions'
 bins come from ``arcsin`` and ``arctan2``, whose last bit may differ between NumPy's and the C
 library's; they only choose which bins are evaluated or looked at, with bins of margin either way,
 so every bound stays a valid one. ``tests/test_oracle.py`` checks the reach bounds by brute force
-and every loop against the NumPy passes (``reach.COMPILED = False`` runs those).
+and every loop against the NumPy passes (``reach.COMPILED = False`` runs those);
+``tests/test_oracle_passes.py`` the screen against the exact reach test.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cover_bins", "open_counts", "candidate_mask", "rows_within_reach", "near_blocked", "segments_hit",
+__all__ = ["cover_bins", "open_counts", "rows_within_reach", "rows_maybe_within_reach", "near_blocked", "segments_hit",
            "points_in_circles", "arc_rows"]
 
 
@@ -109,171 +108,6 @@ def cover_bins(C, R, eps, centers, radii, disks, tb, ci, m, open_, use_open, cs,
                     v = tau + sl
                     if v < T[t, b, side]:
                         T[t, b, side] = v
-
-
-@njit(cache=True, nogil=True)
-def candidate_mask(T, centers, radii, own, C, R, disks, first, count, col, m, keep):
-    """:func:`.reach.candidate_pairs`'s mask ``keep`` ``(tables, len(disks))``, filled in place (it
-    comes all False): table ``a`` looks at the disks ``disks[col[first[a]:first[a] + count[a]]]``,
-    or at every disk of ``disks`` where ``count[a] < 0`` (:func:`.reach._near_candidates`).
-
-    Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach and no bin
-    of its direction cone is open, or every bin of that cone (widened by two bins either way) has a
-    reach below the shortest segment to it; disks that overlap or touch the table's are kept, its
-    own disk is not. Beyond the largest finite reach, a disk that meets no *wedge* of open bins
-    (widened by bins against rounding) has no open bin in its cone: it is dropped without a square
-    root or trigonometry (:func:`_open_wedges`, :func:`_in_wedges`).
-    """
-    nd, bins = T.shape[0], T.shape[1]
-    dpsi = 2.0 * math.pi / bins
-    Rmax = R.max() if len(R) else 0.0
-    Tm = np.empty(bins)
-    sector = bins // 8
-    wide = np.empty(8)
-    wedges = np.empty((_WEDGES, 4))
-    for a in range(nd):
-        bounded = False
-        tf = -np.inf
-        t_fin = -np.inf
-        for b in range(bins):
-            v = max(T[a, b, 0], T[a, b, 1])
-            Tm[b] = v
-            if v != np.inf:
-                bounded = True
-                if v > t_fin:
-                    t_fin = v
-            if v > tf:
-                tf = v
-        # the largest reach over each eighth of the directions widened by half an eighth either
-        # way: it bounds the cone of every disk whose direction lies in that eighth and whose cone
-        # is narrower than a sixteenth (sin of its half-width at most 0.19: asin(x) <= pi x / 2)
-        for o in range(8):
-            w = -np.inf
-            for b in range(o * sector - sector // 2, (o + 1) * sector + sector // 2):
-                w = max(w, Tm[b % bins])
-            wide[o] = w
-        every = count[a] < 0
-        n_look = len(disks) if every else count[a]
-        rho = math.sqrt(radii[a] * radii[a] + tf * tf) + Rmax + 2 * m if tf != np.inf else np.inf
-        is_open = bounded and tf == np.inf
-        rho_fin = math.sqrt(radii[a] * radii[a] + t_fin * t_fin) + Rmax + 2 * m if bounded else np.inf
-        n_wedges = _open_wedges(Tm, wedges) if is_open else -1
-        # (squared, widened against rounding: a disk beyond is surely beyond rho_fin)
-        far2 = rho_fin * rho_fin * (1 + 1e-12)
-        cx, cy = centers[a, 0], centers[a, 1]
-        for i in range(n_look):
-            e = i if every else col[first[a] + i]
-            dj = disks[e]
-            if dj == own[a] or not bounded:
-                keep[a, e] = dj != own[a]
-                continue
-            dx = C[dj, 0] - cx
-            dy = C[dj, 1] - cy
-            Rs = radii[a] + R[dj]
-            if n_wedges >= 0:
-                # the far disks that meet no wedge (and surely do not touch the table's), found
-                # without a square root: the tests below drop them as well
-                d2 = dx * dx + dy * dy
-                if d2 > far2:
-                    lim = Rs * (1 + 1e-9) + m
-                    if d2 > lim * lim * (1 + 1e-12) and not _in_wedges(dx, dy, Rs, wedges, n_wedges):
-                        continue
-            keep[a, e] = True
-            d = math.hypot(dx, dy)
-            if d > rho:
-                keep[a, e] = False
-                continue
-            if not d > Rs * (1 + 1e-9) + m:
-                continue  # overlapping or touching: kept
-            lmin = math.sqrt(max(d * d - Rs * Rs, 0.0)) * (1 - 1e-9)
-            if Rs <= 0.19 * d and lmin >= wide[_eighth(dx, dy)] + 2 * m:
-                keep[a, e] = False  # (every bin of its cone has a smaller reach: no trigonometry)
-                continue
-            far = is_open and d > rho_fin
-            if far and n_wedges >= 0 and not _in_wedges(dx, dy, Rs, wedges, n_wedges):
-                keep[a, e] = False  # (far, and no open bin in its cone)
-                continue
-            phi = math.atan2(dy, dx)
-            al = math.asin(min(1.0, Rs / d)) + 1e-9
-            lo = int(np.floor((phi - al) / dpsi)) - 2 + bins
-            hi = int(np.floor((phi + al) / dpsi)) + 2 + bins
-            if hi - lo + 1 >= bins:
-                continue
-            lo, hi = max(lo, 0), min(hi, 3 * bins - 1)
-            top = -np.inf
-            for b in range(lo, max(hi, lo) + 1):
-                v = Tm[b % bins]
-                if v > top:
-                    top = v
-            # (beyond the largest finite reach only an open bin reaches it)
-            keep[a, e] = lmin < top + 2 * m and not (far and top != np.inf)
-
-
-#: the most wedges of open bins a table is screened by (:func:`_open_wedges`)
-_WEDGES = 8
-
-
-@njit(cache=True, nogil=True)
-def _open_wedges(Tm, out):
-    """The runs of open bins of a reach table (``Tm``: the larger reach of the two sides, per bin)
-    as wedges of directions from its centre, widened by four bins either way (the cone test's two,
-    its rounding bin, and one more): rows ``(cos, sin)`` of their two edges in ``out``. Returns their
-    number, or -1 when they are more than :data:`_WEDGES` or one is as wide as 0.9 half-turns (no
-    screen then)."""
-    bins = len(Tm)
-    dpsi = 2.0 * math.pi / bins
-    pad = 4 * dpsi + 1e-9
-    start = -1
-    for b in range(bins):  # a run starts after a closed bin (so none wraps through the start)
-        if Tm[b] != np.inf:
-            start = b
-            break
-    if start < 0:
-        return -1
-    n = 0
-    b = 0
-    while b < bins:
-        if Tm[(start + b) % bins] != np.inf:
-            b += 1
-            continue
-        e = b
-        while e + 1 < bins and Tm[(start + e + 1) % bins] == np.inf:
-            e += 1
-        a0 = (start + b) * dpsi - pad
-        a1 = (start + e + 1) * dpsi + pad
-        if n == _WEDGES or a1 - a0 >= 0.9 * math.pi:
-            return -1
-        out[n, 0], out[n, 1] = math.cos(a0), math.sin(a0)
-        out[n, 2], out[n, 3] = math.cos(a1), math.sin(a1)
-        n += 1
-        b = e + 1
-    return n
-
-
-@njit(cache=True, nogil=True)
-def _in_wedges(dx, dy, rs, wedges, n):
-    """Whether the disk of radius ``rs`` centred at ``(dx, dy)`` (from the wedges' apex, farther than
-    ``rs``) may meet one of the ``n`` wedges (each narrower than half a turn): its centre is within
-    ``rs`` (and a rounding tolerance) of the inner side of both edges. The directions of a disk's
-    cone are those of the wedge it meets, so a disk that meets none has no open bin in its cone."""
-    tol = rs + 1e-9 * (abs(dx) + abs(dy))
-    for w in range(n):
-        if wedges[w, 0] * dy - wedges[w, 1] * dx >= -tol and dx * wedges[w, 3] - dy * wedges[w, 2] >= -tol:
-            return True
-    return False
-
-
-@njit(cache=True, nogil=True)
-def _eighth(dx, dy):
-    """The eighth ``o`` (0-7) of the turn holding the direction ``(dx, dy)``: its angle lies in
-    ``[o, o + 1] pi / 4`` (up to rounding at the ends, which the widened windows absorb)."""
-    if dy >= 0.0:
-        if dx >= 0.0:
-            return 0 if dy <= dx else 1
-        return 2 if dy >= -dx else 3
-    if dx < 0.0:
-        return 4 if -dy <= -dx else 5
-    return 6 if -dy >= dx else 7
 
 
 @njit(cache=True, nogil=True)
@@ -375,11 +209,12 @@ def _cells_hit(ix0, iy0, ix1, iy1, ny, start, items, disk_rows, ax, ay, ux, uy, 
 
 
 @njit(cache=True, nogil=True)
-def arc_rows(theta, g, radius, run_start, key, tc, left, right, beg, end, length, h, best, sweep, cost, fc, ok):
+def arc_rows(theta, g, radius, run_start, key, tc, left, right, beg, end, length, h, best, sweep, cost, fc, order):
     """:meth:`.lazy._Lazy.arc_sweeps` and the costs of an expansion, in place, for a node at angle
     ``theta`` (cost ``g``) on a disk of ``radius``: per row, the signed sweep of the shorter free arc
-    to its tangent point (``ok``: some arc is free), its cost ``radius |sweep|``, the least
-    ``g + cost`` in ``best`` (free arcs only) and the key ``f = g + cost + length + h``.
+    to its tangent point, its cost ``radius |sweep|``, the least ``g + cost`` in ``best`` (free arcs
+    only) and the key ``f = g + cost + length + h``; ``order`` gets the rows with a free arc, by
+    their ``f`` (stable: ties in row order). Returns their number.
 
     ``key``: the node's key among the blocked runs' starts ``run_start`` (:meth:`.lazy._Lazy.run_keys`
     finds where it falls: ``rn`` / ``ln`` here); a row's ``left`` / ``right`` are those of its
@@ -388,6 +223,7 @@ def arc_rows(theta, g, radius, run_start, key, tc, left, right, beg, end, length
     two_pi = 2.0 * math.pi
     rn = np.searchsorted(run_start, key, side="right")
     ln = np.searchsorted(run_start, key, side="left")
+    n = 0
     for i in range(len(tc)):
         t = tc[i]
         if t >= theta:
@@ -406,10 +242,14 @@ def arc_rows(theta, g, radius, run_start, key, tc, left, right, beg, end, length
         c = radius * abs(s)
         sweep[i] = s
         cost[i] = c
-        ok[i] = ccw_ok or cw_ok
-        if ok[i]:
-            best[i] = min(best[i], g + c)
         fc[i] = g + c + length[i] + h[i]
+        if ccw_ok or cw_ok:
+            best[i] = min(best[i], g + c)
+            order[n] = i
+            n += 1
+    if n > 1:
+        order[:n] = order[:n][np.argsort(fc[order[:n]], kind="mergesort")]
+    return n
 
 
 @njit(cache=True, nogil=True)
@@ -431,6 +271,51 @@ def rows_within_reach(T, a, center, dep, arr, m, out):
         t = a[r]
         tw = max(max(T[t, b, side], T[t, (b - 1) % bins, side]), T[t, (b + 1) % bins, side])
         out[r] = L < tw + m
+
+
+@njit(cache=True, nogil=True)
+def rows_maybe_within_reach(T, sel, a, own, i_lo, other, typ, theta, C, R, m, out):
+    """A screen of bitangent rows ``sel`` before their points are computed: ``out[k]`` False only where
+    :func:`rows_within_reach` surely finds row ``r = sel[k]`` too long (type ``typ[r]``, from disk
+    ``own[a[r]]`` at angle ``theta[r]``, the pair's lower disk when ``i_lo[r]``, to disk ``other[r]``).
+
+    A bitangent's length is ``sqrt(d^2 - (R_i -+ R_j)^2)`` (outer / inner), and it leaves its tangent
+    point along ``theta + s pi / 2``, perpendicular to the radius, with ``s = -1`` for types 0 and 2
+    from the pair's lower disk and for types 1 and 2 from its upper one (:func:`.geometry._bitangent_angles`:
+    the sign of ``cross(u(theta), C_j - C_i)``); on a positive-radius disk its side is ``s``'s
+    (side 0 for ``s = +1``), on a point-disk side 0. The exact test reads the largest reach of the bin
+    of the direction computed from the rounded points and of the two next to it; this one reads two
+    more bins either way (a direction off by less than a bin), both sides where the segment is too
+    short for a sure side, and allows the points' rounding (``slack``) in the length: it drops only
+    what the exact test drops."""
+    bins = T.shape[1]
+    two_pi = 2.0 * math.pi
+    dpsi = two_pi / bins
+    for k in range(len(sel)):
+        r = sel[k]
+        t = a[r]
+        i, j = own[t], other[r]
+        dx, dy = C[j, 0] - C[i, 0], C[j, 1] - C[i, 1]
+        d = math.hypot(dx, dy)
+        rr = R[i] - R[j] if typ[r] < 2 else R[i] + R[j]
+        L = math.sqrt(max(d * d - rr * rr, 0.0))
+        up = typ[r] == 1 or typ[r] == 3 if i_lo[r] else typ[r] == 0 or typ[r] == 3
+        psi = theta[r] + (0.5 * math.pi if up else -0.5 * math.pi)
+        if psi < 0.0:
+            psi += two_pi
+        elif psi >= two_pi:
+            psi -= two_pi
+        b = min(int(psi / dpsi), bins - 1)
+        sure = L > 1e-6 * d
+        side = 0 if up or R[i] == 0.0 else 1
+        tw = -np.inf
+        for q in range(b - 2, b + 3):
+            kb = q + bins if q < 0 else q - bins if q >= bins else q
+            v = T[t, kb, side] if sure else max(T[t, kb, 0], T[t, kb, 1])
+            if v > tw:
+                tw = v
+        slack = 1e-9 * (d + R[i] + R[j]) + 1e-12 * (abs(C[i, 0]) + abs(C[i, 1]) + abs(C[j, 0]) + abs(C[j, 1]))
+        out[k] = not L > tw + m + slack
 
 
 @njit(cache=True, nogil=True)

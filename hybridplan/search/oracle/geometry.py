@@ -127,17 +127,26 @@ def _point_tangents(P, C, R, disks):
     return Cd[col] + Rd[col][:, None] * _unit(th), disks[col], th
 
 
+def _wrap_angle(x):
+    """``np.mod(x, 2 pi)`` for ``x`` in ``[-2 pi, 4 pi)``, the same values with fewer passes: there
+    ``fmod`` is ``x`` or ``x - 2 pi``, both exact, and a negative ``x`` gets ``2 pi`` added (rounded, as
+    ``np.mod`` does); zeros come out positive, as from ``np.mod``."""
+    return np.where(x < 0.0, x + _TWO_PI, np.where(x >= _TWO_PI, x - _TWO_PI, x + 0.0))
+
+
 def _bitangent_angles(C, R, I, J, tag=None):
     """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
     where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
     tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``. With ``tag`` (one value per
     pair) the tag of each bitangent's pair is returned too, as a sixth array.
 
-    Ordered by type, then as the pairs; the four types are computed in one ``(4, pairs)`` array
-    and selected with one mask."""
-    dv = C[J] - C[I]
-    d = np.linalg.norm(dv, axis=1)
-    phi = np.arctan2(dv[:, 1], dv[:, 0])
+    Ordered by type, then as the pairs; the four types are computed in one flat array of
+    ``4 * pairs`` and selected with one mask (the inner ones, types 2 and 3, come last)."""
+    x, y = C[:, 0], C[:, 1]
+    dx = x[J] - x[I]
+    dy = y[J] - y[I]
+    d = np.sqrt(dx * dx + dy * dy)  # what np.linalg.norm(C[J] - C[I], axis=1) computes
+    phi = np.arctan2(dy, dx)
     RI, RJ = R[I], R[J]
     both_pt = (RI == 0) & (RJ == 0)
     any_pt = (RI == 0) | (RJ == 0)
@@ -149,10 +158,14 @@ def _bitangent_angles(C, R, I, J, tag=None):
     # outer: the same normal at both ends, a pair of points needs only one segment; inner:
     # opposite normals, with a point-disk they coincide with the outer ones
     inner = inner_ok & ~any_pt
-    typ, col = np.nonzero(np.stack([outer_ok, outer_ok & ~both_pt, inner, inner]))
-    th = np.stack([phi + bo, phi - bo, phi + bi, phi - bi])[typ, col]
-    tJ = np.where(typ >= 2, th + math.pi, th)
-    out = (I[col], J[col], typ, np.mod(th, _TWO_PI), np.mod(tJ, _TWO_PI))
+    n = len(phi)
+    k = np.flatnonzero(np.concatenate([outer_ok, outer_ok & ~both_pt, inner, inner]))
+    typ = k // max(n, 1)
+    col = k - typ * n
+    th = np.concatenate([phi + bo, phi - bo, phi + bi, phi - bi])[k]
+    s = int(np.searchsorted(k, 2 * n))  # the inner ones: the other end is opposite
+    tJ = np.concatenate([th[:s], th[s:] + math.pi])
+    out = (I[col], J[col], typ, _wrap_angle(th), _wrap_angle(tJ))
     if tag is not None:
         return out + (tag[col],)
     return out

@@ -179,7 +179,7 @@ class _Lazy:
                 if node == _GOAL:
                     return best, parent
                 disk, theta = info[node]
-                fc = None
+                fc = order = None
                 if disk < 0:
                     t = self.start_table()
                     cost = np.zeros(len(t.theta))
@@ -201,17 +201,19 @@ class _Lazy:
                             continue
                         if compiled:
                             sweep, cost, fc = np.empty((3, len(t.theta)))
-                            ok = np.empty(len(t.theta), dtype=bool)
-                            arc_rows(theta, g, R[disk], prob.run_start, prob.arc_base(disk) + theta, t.theta,
-                                     t.left, t.right, t.beg, t.end, t.length, t.h, t.best, sweep, cost, fc, ok)
+                            order = np.empty(len(t.theta), dtype=np.int64)
+                            order = order[:arc_rows(theta, g, R[disk], prob.run_start, prob.arc_base(disk) + theta,
+                                                    t.theta, t.left, t.right, t.beg, t.end, t.length, t.h, t.best,
+                                                    sweep, cost, fc, order)]
                         else:
                             sweep, ok = self.arc_sweeps(t, disk, theta)
                             cost = R[disk] * np.abs(sweep)
                             t.best[ok] = np.minimum(t.best[ok], g + cost[ok])
                 if fc is None:
                     fc = g + cost + t.length + t.h
-                rows = ok.nonzero()[0]
-                order = rows[fc[rows].argsort(kind="stable")]
+                if order is None:
+                    rows = ok.nonzero()[0]
+                    order = rows[fc[rows].argsort(kind="stable")]
                 st = [t, order, fc[order], sweep, cost, 0]
                 states[node] = st
             else:

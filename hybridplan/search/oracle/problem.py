@@ -20,6 +20,10 @@ from .polygon_pass import PolygonPass
 #: pairs, the same arithmetic, far fewer numpy calls (larger batches are cheaper gathered)
 DENSE = 32
 DENSE_PAIRS = 8192
+#: :meth:`_Problem.ends_valid_on` looks keys up among a batch's own runs from this many keys and
+#: this many runs built (below, the few more array operations cost more than the shorter searches save)
+SUBSET_KEYS = 2048
+SUBSET_RUNS = 1024
 
 # ------------------------------------------------------------------------------------------------
 # the problem, prepared
@@ -168,6 +172,33 @@ class _Problem:
         pt = self.is_point[disk]
         ok[pt] = self.point_ok[disk[pt]]
         ok[~pt] = self.angle_valid(disk[~pt], theta[~pt])
+        return ok
+
+    def ends_valid_on(self, disks, a, theta):
+        """:meth:`ends_valid` of the angles ``theta`` on the disks ``disks[a]`` (``disks`` distinct, a
+        table batch's): each key is looked up among the runs of ``disks`` alone, a few per disk
+        instead of every built disk's. The answer is the same: the keys of a disk lie above every
+        run of the disks built before it and below those of the disks built after it, so both
+        counts of :meth:`angle_valid` drop by the same number of runs."""
+        disks = np.asarray(disks, dtype=np.int64)
+        self.arcs.ensure(disks)
+        if len(a) < SUBSET_KEYS or len(self.run_start) < SUBSET_RUNS:
+            return self.ends_valid(disks[a], theta)
+        base = self.arcs.slot[disks] * _KEY  # (point-disks: slot -1, no runs in their range)
+        lo = np.searchsorted(self.run_start, base - 1.5, side="left")
+        n = np.searchsorted(self.run_start, base + 7.5, side="left") - lo
+        if 4 * int(n.sum()) >= len(self.run_start):
+            starts, ends = self.run_start, self.run_end
+        else:
+            order = np.argsort(lo, kind="stable")
+            lo, n = lo[order], n[order]
+            idx = np.arange(int(n.sum())) + np.repeat(lo - (np.cumsum(n) - n), n)
+            starts, ends = self.run_start[idx], self.run_end[idx]
+        key = base[a] + theta
+        ok = np.searchsorted(starts, key, side="left") <= np.searchsorted(ends, key, side="right")
+        if self.has_points:
+            pt = self.is_point[disks][a]
+            ok[pt] = self.point_ok[disks[a[pt]]]
         return ok
 
     def arcs_free(self, disk, ta, tb, wrap):

@@ -32,12 +32,15 @@ Where that disc is a small part of the world, the compiled pass looks only at th
 finds in it (:func:`_near_candidates`): at 10 000 circles a table's candidates cost O(k), not O(n).
 With an open bin, a disk beyond the disc of the largest *finite* reach is kept only if its cone holds
 an open bin (the compiled pass drops the others by the wedges of open bins, without trigonometry).
+The tables that would look at every disk look only at those of the cells of a uniform grid
+(:func:`disk_cells`) that meet that disc or a wedge: the cells skipped hold only disks it drops.
 """
 
 from __future__ import annotations
 
 import math
 from functools import lru_cache
+from itertools import chain
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -291,7 +294,7 @@ NEAR_SHARE = 0.1
 
 
 def _near_candidates(prob, T, centers, radii, disks, m):
-    """The disks of ``disks`` that :func:`.compiled.candidate_mask` looks at for each table, as
+    """The disks of ``disks`` that :func:`.compiled_candidates.kept_pairs` looks at for each table, as
     ``(first, count, col)``: table ``a``'s are ``disks[col[first[a]:first[a] + count[a]]]``, or every
     disk where ``count[a] < 0``.
 
@@ -309,17 +312,51 @@ def _near_candidates(prob, T, centers, radii, disks, m):
     near = np.nonzero(np.isfinite(rho) & (share < NEAR_SHARE))[0]
     if not len(near):
         return first, count, np.zeros(0, dtype=np.int64)
-    pos = np.full(prob.m, -1, dtype=np.int64)
-    pos[disks] = np.arange(nj)
-    found = _trees(prob)[1].query_ball_point(centers[near], rho[near] * (1 + 1e-9) + 1e-9 * prob.scale)
-    parts, n = [], 0
-    for a, idx in zip(near.tolist(), found):
-        p = pos[np.asarray(idx, dtype=np.int64)]
-        p = p[p >= 0]  # (the disks of ``disks`` only)
-        parts.append(p)
-        first[a], count[a] = n, len(p)
-        n += len(p)
-    return first, count, np.concatenate(parts)
+    # (unsorted: the mask does not depend on the order in which a table looks at its disks)
+    found = _trees(prob)[1].query_ball_point(centers[near], rho[near] * (1 + 1e-9) + 1e-9 * prob.scale,
+                                             return_sorted=False)
+    lens = np.fromiter(map(len, found), dtype=np.int64, count=len(near))
+    col = np.fromiter(chain.from_iterable(found), dtype=np.int64, count=int(lens.sum()))
+    if nj != prob.m or not np.array_equal(disks, np.arange(nj)):
+        pos = np.full(prob.m, -1, dtype=np.int64)
+        pos[disks] = np.arange(nj)
+        col = pos[col]
+        ok = col >= 0  # (the disks of ``disks`` only)
+        col = col[ok]
+        lens = np.bincount(np.repeat(np.arange(len(near)), lens)[ok], minlength=len(near))
+    count[near] = lens
+    first[near] = np.cumsum(lens) - lens
+    return first, count, col
+
+
+#: tables that would look at every disk look only at those of the cells of a uniform grid that may
+#: hold a candidate (:func:`disk_cells`, :func:`.compiled_candidates.kept_pairs`); False: at every disk
+CELLS = True
+#: disks per cell of that grid, on average
+CELL_DISKS = 8
+_NO_CELLS = (np.zeros(5), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+
+
+def disk_cells(prob):
+    """A uniform grid of the disk centres, built once per problem: ``(box, start, items)`` with
+    ``box = (x0, y0, h, nx, ny)`` (cells of side ``h`` over the centres' bounding box, about
+    :data:`CELL_DISKS` disks each) and cell ``ix * ny + iy`` holding the disks
+    ``items[start[c]:start[c + 1]]``."""
+    cells = getattr(prob, "_disk_cells", None)
+    if cells is None:
+        lo, hi = prob.C.min(axis=0), prob.C.max(axis=0)
+        w, ht = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        n = max(1, prob.m // CELL_DISKS)
+        h = math.sqrt(max(w * ht, 1e-300) / n) if w > 0 and ht > 0 else max(w, ht, 1e-300) / n
+        h = max(h, max(w, ht) / 4096, 1e-300)  # (at most 4096 cells a side)
+        nx, ny = int(w // h) + 1, int(ht // h) + 1
+        ix = np.minimum(((prob.C[:, 0] - lo[0]) // h).astype(np.int64), nx - 1)
+        iy = np.minimum(((prob.C[:, 1] - lo[1]) // h).astype(np.int64), ny - 1)
+        c = ix * ny + iy
+        items = np.argsort(c, kind="stable")
+        start = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=nx * ny))])
+        cells = prob._disk_cells = (np.array([lo[0], lo[1], h, nx, ny], dtype=float), start, items)
+    return cells
 
 
 def candidate_pairs(prob, T, centers, radii, own, disks=None):
@@ -335,23 +372,23 @@ def candidate_pairs(prob, T, centers, radii, own, disks=None):
     largest reach over the cone is read from a sparse table of window maxima, over three turns so
     that a cone through angle 0 is one range).
     """
-    if disks is None:
-        disks = np.arange(prob.m)
     nd = len(T)
-    if len(disks) == 0 or nd == 0:
+    if (prob.m if disks is None else len(disks)) == 0 or nd == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     m = margin(prob)
     if use_compiled(prob):
-        from .compiled import candidate_mask
+        from .compiled_candidates import kept_pairs
 
-        disks = np.asarray(disks, dtype=np.int64)
+        every = disks is None
+        disks = np.arange(prob.m) if every else np.asarray(disks, dtype=np.int64)
         centers = np.ascontiguousarray(centers, dtype=float)
         radii = np.ascontiguousarray(radii, dtype=float)
         first, count, col = _near_candidates(prob, T, centers, radii, disks, m)
-        keep = np.zeros((nd, len(disks)), dtype=bool)
-        candidate_mask(T, centers, radii, np.asarray(own, dtype=np.int64), prob.C, prob.R, disks, first, count, col,
-                       m, keep)
-        return np.nonzero(keep)
+        box, start, items = disk_cells(prob) if every and CELLS else _NO_CELLS
+        return kept_pairs(T, centers, radii, np.asarray(own, dtype=np.int64), prob.C, prob.R, disks, first, count,
+                          col, m, box, start, items)
+    if disks is None:
+        disks = np.arange(prob.m)
     keep = np.ones((nd, len(disks)), dtype=bool)
     ab = np.nonzero(~np.isinf(T).all(axis=(1, 2)))[0]
     if len(ab):

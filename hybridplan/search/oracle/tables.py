@@ -160,7 +160,8 @@ def _bitangent_rows(prob, disks, Cd, Rd, T):
     """The bitangent rows of the tables of ``disks``: ``(lo, hi, typ, i_lo, other, th_i, th_o, a)``
     of the bitangents to the candidate disks (all others without reach tables ``T``) whose two
     tangent points are free (and, with ``T``, within reach); ``a`` is the row's table (its index in
-    ``disks``), and the rows of each table come in the same order whatever the other disks."""
+    ``disks``), and the rows of each table come in the same order whatever the other disks. With
+    ``T`` the rows' tangent points on this disk and on the other one follow, as two more arrays."""
     C, R, m = prob.C, prob.R, prob.m
     if T is not None:
         a, J = candidate_pairs(prob, T, Cd, Rd, disks)
@@ -175,13 +176,25 @@ def _bitangent_rows(prob, disks, Cd, Rd, T):
     th_o = np.where(i_lo, thi, tlo)
     # row filters, cheapest first: this disk's end free, the segment within its reach, then the
     # far end free (which builds the far disks' blocked runs: only those of reachable rows)
-    ok = prob.ends_valid(own, th_i)
-    if T is not None:
-        ao, oo = a[ok], other[ok]
-        ok[ok] = rows_reachable_of(prob, T, ao, Cd[ao], Cd[ao] + Rd[ao][:, None] * _unit(th_i[ok]),
-                                   C[oo] + R[oo][:, None] * _unit(th_o[ok]))
-    ok[ok] = prob.ends_valid(other[ok], th_o[ok])
-    return lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok]
+    ok = prob.ends_valid_on(disks, a, th_i)
+    if T is None:
+        ok[ok] = prob.ends_valid(other[ok], th_o[ok])
+        return lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok]
+    sel = np.flatnonzero(ok)
+    if reach.use_compiled(prob):
+        # the rows surely longer than their reach dropped before their points are computed
+        from .compiled import rows_maybe_within_reach
+
+        maybe = np.empty(len(sel), dtype=bool)
+        rows_maybe_within_reach(T, sel, a, disks, i_lo, other, typ, th_i, C, R, reach.margin(prob), maybe)
+        sel = sel[maybe]
+    ao, oo = a[sel], other[sel]
+    dep = Cd[ao] + Rd[ao][:, None] * _unit(th_i[sel])
+    arr = C[oo] + R[oo][:, None] * _unit(th_o[sel])
+    ok = rows_reachable_of(prob, T, ao, Cd[ao], dep, arr)
+    ok[ok] = prob.ends_valid(oo[ok], th_o[sel[ok]])
+    sel = sel[ok]
+    return lo[sel], hi[sel], typ[sel], i_lo[sel], other[sel], th_i[sel], th_o[sel], a[sel], dep[ok], arr[ok]
 
 
 def build_tables(lz, disks):
@@ -220,22 +233,25 @@ def build_tables(lz, disks):
         parts = [fresh[d] if d in fresh else kept[d] for d in disks.tolist()]
         lo, hi, typ, i_lo, other, th_i, th_o = (np.concatenate([p[i] for p in parts]) for i in range(7))
         a = np.repeat(np.arange(nd), [len(p[0]) for p in parts])
-    else:
+    elif T is None:
         lo, hi, typ, i_lo, other, th_i, th_o, a = _bitangent_rows(prob, disks, Cd, Rd, T)
+    else:  # (the reach test computed the tangent points already, as below)
+        lo, hi, typ, i_lo, other, th_i, th_o, a, dep, arr = _bitangent_rows(prob, disks, Cd, Rd, T)
     own = disks[a]
+    if T is None:
+        # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
+        dep = C[own] + R[own][:, None] * _unit(th_i)
+        arr = C[other] + R[other][:, None] * _unit(th_o)
     seg = (lo * m + hi) * 4 + typ
-    # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
-    dep = C[own] + R[own][:, None] * _unit(th_i)
-    arr = C[other] + R[other][:, None] * _unit(th_o)
     A = np.where(i_lo[:, None], dep, arr)
     B = np.where(i_lo[:, None], arr, dep)
     # the goal's tangents of the disks (segment from G to the tangent point, as in the full graph)
-    gq, gd, gt = _point_tangents(G, C, R, disks)
-    okg = prob.ends_valid(gd, gt)
-    gq, gd, gt = gq[okg], gd[okg], gt[okg]
     where = np.full(m, -1, dtype=np.int64)
     where[disks] = np.arange(nd)
+    gq, gd, gt = _point_tangents(G, C, R, disks)
     ga = where[gd]
+    okg = prob.ends_valid_on(disks, ga, gt)
+    gq, gd, gt, ga = gq[okg], gd[okg], gt[okg], ga[okg]
     ng = len(gt)
     Gs = np.repeat(G[None], ng, axis=0)
     rows = {

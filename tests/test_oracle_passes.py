@@ -1,0 +1,207 @@
+"""Tests of the lazy oracle's faster passes against the plain ones they replace.
+
+Each pass must give the same answer, bit for bit, as a reference written here in the plain form (the
+bitangent angles, the wrap of angles, the end-point test on a batch's own runs) or as the pass it
+screens (the reach screen drops only rows the exact reach test drops; the grid walk of candidate
+disks gives the pairs of a look at every disk).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hybridplan import random_scenario
+from hybridplan.search.oracle import clear_caches, geometry, problem, reach, shortest_path
+
+from test_oracle import mixed_world
+
+
+def _bitangent_angles_reference(C, R, I, J, tag=None):
+    """The bitangents as first written: four stacked rows, selected by ``np.nonzero``, ``np.mod``."""
+    dv = C[J] - C[I]
+    d = np.linalg.norm(dv, axis=1)
+    phi = np.arctan2(dv[:, 1], dv[:, 0])
+    RI, RJ = R[I], R[J]
+    both_pt = (RI == 0) & (RJ == 0)
+    any_pt = (RI == 0) | (RJ == 0)
+    outer_ok = d > np.abs(RI - RJ)
+    dd = np.where(d > 0, d, 1.0)
+    bo = np.arccos(np.clip((RI - RJ) / dd, -1.0, 1.0))
+    inner_ok = d > RI + RJ
+    bi = np.arccos(np.clip((RI + RJ) / dd, -1.0, 1.0))
+    inner = inner_ok & ~any_pt
+    typ, col = np.nonzero(np.stack([outer_ok, outer_ok & ~both_pt, inner, inner]))
+    th = np.stack([phi + bo, phi - bo, phi + bi, phi - bi])[typ, col]
+    tJ = np.where(typ >= 2, th + math.pi, th)
+    out = (I[col], J[col], typ, np.mod(th, 2 * math.pi), np.mod(tJ, 2 * math.pi))
+    return out + (tag[col],) if tag is not None else out
+
+
+def _disks(rng, m, kind):
+    C = rng.uniform(-5, 5, (m, 2))
+    if kind == "grid":  # coincident, collinear and axis-aligned centres
+        C = np.round(C * 2) / 2
+    R = {"points": np.zeros(m), "equal": np.full(m, 0.3), "mixed": rng.choice([0.0, 0.3, 1.7], m),
+         "grid": rng.uniform(0, 2, m)}[kind]
+    if kind == "equal":  # pairs that touch, and pairs of coincident disks
+        k = np.arange(0, m - 1, 4)
+        C[k + 1] = C[k] + np.array([0.6, 0.0])
+        k = np.arange(2, m - 1, 4)
+        C[k + 1] = C[k]
+    return C, R
+
+
+@pytest.mark.parametrize("kind", ["points", "equal", "mixed", "grid"])
+def test_bitangent_angles_are_the_stacked_formulas_bit_for_bit(kind):
+    rng = np.random.default_rng(len(kind))
+    for trial in range(30):
+        m = int(rng.integers(2, 200))
+        C, R = _disks(rng, m, kind)
+        P = int(rng.integers(0, 2500))
+        I, J = rng.integers(0, m, P), rng.integers(0, m, P)
+        keep = I != J
+        I, J = np.minimum(I, J)[keep], np.maximum(I, J)[keep]
+        tag = rng.integers(0, 10, len(I))
+        got, ref = geometry._bitangent_angles(C, R, I, J, tag), _bitangent_angles_reference(C, R, I, J, tag)
+        for x, y in zip(got, ref):
+            assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+    assert len(ref[0]) > 0
+
+
+def test_angle_wrap_is_numpys_mod_on_its_range():
+    two_pi = 2 * math.pi
+    edges = np.array([-two_pi, -0.0, 0.0, two_pi, 2 * two_pi - 1e-15, -1e-300, 1e-300, math.pi])
+    near = np.concatenate([np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf), edges])
+    x = np.concatenate([near[(near >= -two_pi) & (near < 2 * two_pi)],
+                        np.random.default_rng(0).uniform(-two_pi, 2 * two_pi, 100000)])
+    assert geometry._wrap_angle(x).tobytes() == np.mod(x, two_pi).tobytes()
+
+
+def _batch_rows(prob, rng, nd):
+    """A batch of ``nd`` usable disks and random angles on them: ``(disks, a, theta)``."""
+    disks = rng.choice(np.nonzero(prob.usable)[0], nd, replace=False)
+    a = rng.integers(0, nd, 5000)
+    theta = np.where(rng.random(5000) < 0.2, rng.choice([0.0, math.pi / 2, math.pi], 5000),
+                     rng.uniform(0, 2 * math.pi, 5000))
+    return disks, a, theta
+
+
+@pytest.mark.parametrize("world", ["circles", "points"])
+def test_end_test_on_a_batchs_own_runs_is_the_global_one(world, monkeypatch):
+    """Looking an angle up among its batch's runs only gives :meth:`ends_valid`'s answer: on a few
+    disks and on many (then every run is searched), with point-disks too (clearance 0), and at the
+    runs' own end angles."""
+    monkeypatch.setattr(problem, "SUBSET_KEYS", 0)
+    monkeypatch.setattr(problem, "SUBSET_RUNS", 0)
+    sc = random_scenario(600, seed=2, clearance=0.2) if world == "circles" else mixed_world(0)
+    prob, S, G = problem.prepare(sc, 1e-10)
+    assert prob.has_points == (world == "points")
+    rng = np.random.default_rng(0)
+    answers = []
+    for nd in (1, 3, 12, prob.m // 2):
+        disks, a, theta = _batch_rows(prob, rng, nd)
+        # and angles on the runs' ends exactly
+        k = np.nonzero(prob.arcs.built[disks] & ~prob.is_point[disks])[0][:1]
+        if len(k):
+            base = prob.arcs.slot[disks[k[0]]] * geometry._KEY
+            ends = np.concatenate([prob.run_start, prob.run_end]) - base
+            ends = ends[(ends >= 0) & (ends < 2 * math.pi)]
+            a, theta = np.concatenate([a, np.full(len(ends), k[0])]), np.concatenate([theta, ends])
+        got = prob.ends_valid_on(disks, a, theta)
+        assert np.array_equal(got, prob.ends_valid(disks[a], theta))
+        answers.append(got)
+    assert 0.02 < np.concatenate(answers).mean() < 0.98
+
+
+@pytest.mark.parametrize("cells", [True, False])
+def test_grid_walk_of_candidate_disks_gives_every_disks_pairs(cells, monkeypatch):
+    """Tables that look at every disk find the same candidate pairs when they look only at the disks
+    of the grid cells near their reach and their wedges of open bins, and the same as the NumPy
+    passes: in a crowded world where many tables keep open bins, and with the k-d tree lookup off
+    (every table walks the grid)."""
+    monkeypatch.setattr(reach, "CELLS", cells)
+    sc = random_scenario(4000, seed=5, radius_range=(0.2, 0.8))
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(3)
+    n_open = 0
+    for share in (0.1, 0.0):
+        monkeypatch.setattr(reach, "NEAR_SHARE", share)
+        for _ in range(3):
+            disks = rng.choice(prob.m, 24, replace=False)
+            C, R = prob.C[disks], prob.R[disks]
+            T = reach.reach_tables(prob, C, R, disks)
+            n_open += int(np.isinf(T).any(axis=(1, 2)).sum())
+            fast = reach.candidate_pairs(prob, T, C, R, disks)
+            monkeypatch.setattr(reach, "COMPILED", False)
+            ref = reach.candidate_pairs(prob, T, C, R, disks)
+            monkeypatch.setattr(reach, "COMPILED", True)
+            assert np.array_equal(fast[0], ref[0]) and np.array_equal(fast[1], ref[1])
+            assert len(ref[0]) < 0.2 * len(disks) * prob.m  # (most far disks are left out)
+    assert n_open >= 10
+
+
+def test_grid_walk_keeps_the_search():
+    """A crowded world searched with and without the grid walk: the same path, nodes and edges."""
+    sc = random_scenario(3000, seed=7, radius_range=(0.5 / 3 ** 0.5, 2.0 / 3 ** 0.5))
+    out = []
+    for cells in (True, False):
+        reach.CELLS = cells
+        try:
+            clear_caches()
+            res = shortest_path(sc)
+            out.append((res.status, res.length, res.pieces, res.n_nodes, res.n_edges))
+        finally:
+            reach.CELLS = True
+    clear_caches()
+    assert out[0] == out[1] and out[0][0] == "solved"
+
+
+def _table_rows(prob, disks):
+    """The bitangent rows of a batch of tables whose own end is free (as :func:`.tables._bitangent_rows`
+    has them before the reach tests), with the reach tables."""
+    C, R = prob.C, prob.R
+    Cd, Rd = C[disks], R[disks]
+    T = reach.reach_tables(prob, Cd, Rd, disks)
+    a, J = reach.candidate_pairs(prob, T, Cd, Rd, disks)
+    own = disks[a]
+    lo, hi, typ, tlo, thi, a = geometry._bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
+    own = disks[a]
+    i_lo = lo == own
+    other = np.where(i_lo, hi, lo)
+    th_i, th_o = np.where(i_lo, tlo, thi), np.where(i_lo, thi, tlo)
+    ok = prob.ends_valid_on(disks, a, th_i)
+    return T, a[ok], i_lo[ok], other[ok], typ[ok], th_i[ok], th_o[ok]
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
+    """The screen before the tangent points are computed drops no row that the exact reach test
+    keeps, and most of those it drops: circles with and without clearance, a crowded world, and
+    polygons with point-disks (clearance 0)."""
+    from hybridplan.search.oracle.compiled import rows_maybe_within_reach
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = [random_scenario(1000, seed=1, clearance=0.3), random_scenario(400, seed=0),
+          random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
+          mixed_world(0), mixed_world(2)][k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    kept = dropped = exact_dropped = 0
+    for _ in range(4):
+        disks = rng.choice(prob.m, min(24, prob.m), replace=False)
+        T, a, i_lo, other, typ, th_i, th_o = _table_rows(prob, disks)
+        maybe = np.empty(len(a), dtype=bool)
+        rows_maybe_within_reach(T, np.arange(len(a)), a, disks, i_lo, other, typ, th_i, prob.C, prob.R,
+                                reach.margin(prob), maybe)
+        own = disks[a]
+        dep = prob.C[own] + prob.R[own][:, None] * geometry._unit(th_i)
+        arr = prob.C[other] + prob.R[other][:, None] * geometry._unit(th_o)
+        exact = reach.rows_reachable_of(prob, T, a, prob.C[own], dep, arr)
+        assert not np.any(exact & ~maybe)
+        kept += int(exact.sum())
+        dropped += int((~maybe).sum())
+        exact_dropped += int((~exact).sum())
+    assert kept > 0 and dropped >= 0.75 * exact_dropped > 0
