@@ -344,18 +344,20 @@ def disk_cells(prob):
     ``items[start[c]:start[c + 1]]``."""
     cells = getattr(prob, "_disk_cells", None)
     if cells is None:
-        lo, hi = prob.C.min(axis=0), prob.C.max(axis=0)
-        w, ht = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        x, y = prob.C[:, 0], prob.C[:, 1]
+        x0, y0 = float(x.min()), float(y.min())
+        w, ht = float(x.max()) - x0, float(y.max()) - y0
         n = max(1, prob.m // CELL_DISKS)
         h = math.sqrt(max(w * ht, 1e-300) / n) if w > 0 and ht > 0 else max(w, ht, 1e-300) / n
         h = max(h, max(w, ht) / 4096, 1e-300)  # (at most 4096 cells a side)
-        nx, ny = int(w // h) + 1, int(ht // h) + 1
-        ix = np.minimum(((prob.C[:, 0] - lo[0]) // h).astype(np.int64), nx - 1)
-        iy = np.minimum(((prob.C[:, 1] - lo[1]) // h).astype(np.int64), ny - 1)
+        nx, ny = int(w / h) + 1, int(ht / h) + 1
+        # (a centre on a cell's edge may land in either cell: the walk allows for rounding)
+        ix = np.minimum(((x - x0) * (1.0 / h)).astype(np.int64), nx - 1)
+        iy = np.minimum(((y - y0) * (1.0 / h)).astype(np.int64), ny - 1)
         c = ix * ny + iy
-        items = np.argsort(c, kind="stable")
+        items = np.argsort(c)  # (the walk sorts the disks a table keeps: any order in a cell)
         start = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=nx * ny))])
-        cells = prob._disk_cells = (np.array([lo[0], lo[1], h, nx, ny], dtype=float), start, items)
+        cells = prob._disk_cells = (np.array([x0, y0, h, nx, ny], dtype=float), start, items)
     return cells
 
 
