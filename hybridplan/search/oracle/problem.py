@@ -432,8 +432,11 @@ def check_obstacles(scenario):
     from ...geometry.occupancy import OccupancyGrid
     from ...world import Circle, Polygon
 
+    kinds = (Circle, Polygon, OccupancyGrid)
+    if all(type(o) in kinds for o in scenario.world.obstacles):  # (the common case, without subclasses)
+        return
     for k, o in enumerate(scenario.world.obstacles):
-        if not isinstance(o, (Circle, Polygon, OccupancyGrid)):
+        if not isinstance(o, kinds):
             raise ScenarioError(f"obstacles[{k}]", "a circle, polygon or occupancy grid (the oracle supports no "
                                 "other obstacle)", type(o).__name__)
 
@@ -451,7 +454,8 @@ def prepare(scenario, tol, problem=None):
     """
     from .result import OracleResult
 
-    check_obstacles(scenario)
+    if problem is None:  # (a shared problem's world was checked when it was asked for)
+        check_obstacles(scenario)
     prob = problem if problem is not None else _Problem(scenario.world, float(scenario.clearance), tol)
     S = np.asarray(scenario.start, dtype=float)
     G = np.asarray(scenario.goal, dtype=float)
