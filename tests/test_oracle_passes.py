@@ -205,3 +205,14 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
         dropped += int((~maybe).sum())
         exact_dropped += int((~exact).sum())
     assert kept > 0 and dropped >= 0.75 * exact_dropped > 0
+
+
+@pytest.mark.parametrize("bound", [1, 7, 1 << 16, (1 << 16) + 1, 1 << 40, 1 << 61])
+def test_stable_order_is_a_stable_argsort(bound):
+    """The bucket lists' and the tables' sort gives ``np.argsort(kind="stable")``'s order: 16-bit
+    keys, wider ones (distinct keys ``key * n + index``), and keys too wide for those."""
+    rng = np.random.default_rng(bound % 1000)
+    for n in (0, 1, 5, 3000):
+        keys = rng.integers(0, min(bound, 50), n) if n % 2 else rng.integers(0, bound, n)
+        got = geometry.stable_order(keys.astype(np.int64), bound)
+        assert np.array_equal(got, np.argsort(keys, kind="stable"))

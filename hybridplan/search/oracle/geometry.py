@@ -24,6 +24,17 @@ def _unit(theta):
     return np.stack([np.cos(theta), np.sin(theta)], axis=-1)
 
 
+def stable_order(keys, bound):
+    """``np.argsort(keys, kind="stable")`` for integer keys in ``[0, bound)``, faster: a radix sort of
+    16-bit keys where they fit, else a sort of the distinct keys ``key * n + index`` (the same order)."""
+    n = len(keys)
+    if bound <= 1 << 16:
+        return np.argsort(keys.astype(np.uint16), kind="stable")
+    if bound * max(n, 1) < 1 << 62:
+        return np.sort(keys * n + np.arange(n)) % n
+    return np.argsort(keys, kind="stable")
+
+
 class _DiskBuckets:
     """Uniform bucket grid over the bounds; each disk is listed in every cell its bounding box meets.
 
@@ -61,8 +72,9 @@ class _DiskBuckets:
             cx = ix0[disk] + local % wx[disk]
             cy = iy0[disk] + local // wx[disk]
             cell = cx * self.ny + cy
-            order = np.argsort(cell, kind="stable")
-            self._lists = (np.searchsorted(cell[order], np.arange(self.nx * self.ny + 1)), disk[order])
+            nc = self.nx * self.ny
+            order = stable_order(cell, nc)
+            self._lists = (np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=nc))]), disk[order])
         return self._lists
 
     def cell_xy(self, pts):

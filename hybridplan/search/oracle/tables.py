@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit
+from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit, stable_order
 from . import reach
 from .reach import _trees, candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
 
@@ -278,7 +278,7 @@ def build_tables(lz, disks):
     rows = _near_test(prob, rows, Cd, near)
     # per table: its bitangents, then its goal tangents (stable)
     if nd > 1:
-        order = np.argsort(rows["a"], kind="stable")
+        order = stable_order(rows["a"], nd)
         rows = {k: v[order] for k, v in rows.items()}
     cut = np.searchsorted(rows["a"], np.arange(nd + 1))
     base = prob.arcs.slot[disks] * _KEY
