@@ -8,10 +8,10 @@ open bin looks only at the disks the k-d tree finds within its largest reach
 grid (:func:`.reach.disk_cells`) that may hold a disk the test keeps: a cell is skipped only when
 every point of it is beyond the disc of the table's largest (finite) reach and, for a table with
 open bins, outside every wedge of open bins widened by the cell's half-diagonal. The disks it holds
-are then dropped by the test anyway, so the mask is the same as when every disk is looked at.
+are then dropped by the test anyway, so the pairs are those of a look at every disk.
 
 Same conditions and arithmetic as the NumPy pass (see :mod:`.compiled`); ``tests/test_oracle.py``
-compares them.
+and ``tests/test_oracle_passes.py`` compare them.
 """
 
 from __future__ import annotations

@@ -174,8 +174,9 @@ def _bitangent_rows(prob, disks, Cd, Rd, T):
     other = np.where(i_lo, hi, lo)
     th_i = np.where(i_lo, tlo, thi)
     th_o = np.where(i_lo, thi, tlo)
-    # row filters, cheapest first: this disk's end free, the segment within its reach, then the
-    # far end free (which builds the far disks' blocked runs: only those of reachable rows)
+    # row filters, cheapest first: this disk's end free, the segment within its reach (screened
+    # before its points are computed), then the far end free (which builds the far disks' blocked
+    # runs: only those of reachable rows)
     ok = prob.ends_valid_on(disks, a, th_i)
     if T is None:
         ok[ok] = prob.ends_valid(other[ok], th_o[ok])
