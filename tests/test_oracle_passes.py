@@ -20,23 +20,22 @@ from test_oracle import mixed_world
 
 
 def _bitangent_angles_reference(C, R, I, J, tag=None):
-    """The bitangents as first written: four stacked rows, selected by ``np.nonzero``, ``np.mod``."""
+    """The bitangents as first written: the four types' masks and angles stacked, selected by
+    ``np.nonzero``, wrapped by ``np.mod``."""
     dv = C[J] - C[I]
     d = np.linalg.norm(dv, axis=1)
     phi = np.arctan2(dv[:, 1], dv[:, 0])
-    RI, RJ = R[I], R[J]
-    both_pt = (RI == 0) & (RJ == 0)
-    any_pt = (RI == 0) | (RJ == 0)
-    outer_ok = d > np.abs(RI - RJ)
-    dd = np.where(d > 0, d, 1.0)
-    bo = np.arccos(np.clip((RI - RJ) / dd, -1.0, 1.0))
-    inner_ok = d > RI + RJ
-    bi = np.arccos(np.clip((RI + RJ) / dd, -1.0, 1.0))
-    inner = inner_ok & ~any_pt
-    typ, col = np.nonzero(np.stack([outer_ok, outer_ok & ~both_pt, inner, inner]))
-    th = np.stack([phi + bo, phi - bo, phi + bi, phi - bi])[typ, col]
-    tJ = np.where(typ >= 2, th + math.pi, th)
-    out = (I[col], J[col], typ, np.mod(th, 2 * math.pi), np.mod(tJ, 2 * math.pi))
+    differ, add = R[I] - R[J], R[I] + R[J]
+    point_i, point_j = R[I] == 0, R[J] == 0
+    outer, inner = (np.arccos(np.clip(x / np.where(d > 0, d, 1.0), -1.0, 1.0)) for x in (differ, add))
+    exists = [d > np.abs(differ), d > np.abs(differ), d > add, d > add]
+    exists[1] &= ~(point_i & point_j)  # (two points: one segment)
+    exists[2] &= ~(point_i | point_j)  # (with a point, the inner ones are the outer ones)
+    exists[3] &= ~(point_i | point_j)
+    typ, col = np.nonzero(np.stack(exists))
+    th = np.stack([phi + outer, phi - outer, phi + inner, phi - inner])[typ, col]
+    th_j = np.where(typ >= 2, th + math.pi, th)
+    out = (I[col], J[col], typ, np.mod(th, 2 * math.pi), np.mod(th_j, 2 * math.pi))
     return out + (tag[col],) if tag is not None else out
 
 
