@@ -312,7 +312,7 @@ def _near_candidates(prob, T, centers, radii, disks, m):
     near = np.nonzero(np.isfinite(rho) & (share < NEAR_SHARE))[0]
     if not len(near):
         return first, count, np.zeros(0, dtype=np.int64)
-    # (unsorted: the mask does not depend on the order in which a table looks at its disks)
+    # (unsorted: the kernel sorts each table's pairs, whatever order it looks at its disks in)
     found = _trees(prob)[1].query_ball_point(centers[near], rho[near] * (1 + 1e-9) + 1e-9 * prob.scale,
                                              return_sorted=False)
     lens = np.fromiter(map(len, found), dtype=np.int64, count=len(near))
