@@ -142,18 +142,15 @@ def test_grid_walk_of_candidate_disks_gives_every_disks_pairs(cells, monkeypatch
     assert n_open >= 10
 
 
-def test_grid_walk_keeps_the_search():
+def test_grid_walk_keeps_the_search(monkeypatch):
     """A crowded world searched with and without the grid walk: the same path, nodes and edges."""
     sc = random_scenario(3000, seed=7, radius_range=(0.5 / 3 ** 0.5, 2.0 / 3 ** 0.5))
     out = []
     for cells in (True, False):
-        reach.CELLS = cells
-        try:
-            clear_caches()
-            res = shortest_path(sc)
-            out.append((res.status, res.length, res.pieces, res.n_nodes, res.n_edges))
-        finally:
-            reach.CELLS = True
+        monkeypatch.setattr(reach, "CELLS", cells)
+        clear_caches()
+        res = shortest_path(sc)
+        out.append((res.status, res.length, res.pieces, res.n_nodes, res.n_edges))
     clear_caches()
     assert out[0] == out[1] and out[0][0] == "solved"
 
