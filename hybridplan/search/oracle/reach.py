@@ -92,6 +92,17 @@ def _dirs(bins):
     return np.cos(psi), np.sin(psi)
 
 
+@lru_cache(maxsize=4)
+def _bin_tangent_angles(bins):
+    """The tangent points' angles ``theta = psi - s pi / 2`` at the start and the end of each bin
+    (wrapped to ``[0, 2 pi)`` at the start): two read-only arrays ``(bins, 2)`` (sides +1, -1)."""
+    dpsi = _TWO_PI / bins
+    ta = np.mod(np.arange(bins)[:, None] * dpsi + np.array([-0.5 * math.pi, 0.5 * math.pi]), _TWO_PI)
+    tb = ta + dpsi
+    ta.flags.writeable = tb.flags.writeable = False
+    return ta, tb
+
+
 def margin(prob):
     """Margin of the reach tests: above the rounding error of the geometry, at least ``eps``."""
     return max(prob.eps, 1e-11 * prob.scale)
@@ -122,7 +133,6 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
         return T
     circ, _ = _trees(prob)
     m = margin(prob)
-    dpsi = _TWO_PI / BINS
     Tf = T.reshape(-1)
     compiled = use_compiled(prob)
     if compiled:
@@ -162,11 +172,9 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
         prob.ensure_arcs(disks[pos])
     if len(pos) and len(prob.run_start):
         base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None, None]
-        # tangent points of a bin: theta = psi - s pi / 2 over the bin; a bin wholly on one blocked
-        # run has no valid row (bins that straddle angle 0 are left alone). Both sides at once:
-        # ``(disks, BINS, 2)``, like ``T``
-        ta = np.mod(np.arange(BINS)[:, None] * dpsi + np.array([-0.5 * math.pi, 0.5 * math.pi]), _TWO_PI)
-        tb = ta + dpsi
+        # a bin wholly on one blocked run has no valid row (bins that straddle angle 0 are left
+        # alone). Both sides at once: ``(disks, BINS, 2)``, like ``T``
+        ta, tb = _bin_tangent_angles(BINS)
         ka, kb = base + ta, base + tb
         j = np.searchsorted(prob.run_start, ka, side="right") - 1
         jj = np.maximum(j, 0)

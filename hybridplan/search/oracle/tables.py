@@ -253,8 +253,14 @@ def build_tables(lz, disks):
     ga = where[gd]
     okg = prob.ends_valid_on(disks, ga, gt)
     gq, gd, gt, ga = gq[okg], gd[okg], gt[okg], ga[okg]
+    gk = _goal_keys(lz, gd)
+    Gs = np.repeat(G[None], len(gt), axis=0)
+    if active:
+        # within reach (the bitangent rows passed this test already, with the same points)
+        okg = rows_reachable_of(prob, T, ga, Cd[ga], gq, Gs)
+        if not okg.all():
+            gq, gd, gt, ga, gk, Gs = gq[okg], gd[okg], gt[okg], ga[okg], gk[okg], Gs[okg]
     ng = len(gt)
-    Gs = np.repeat(G[None], ng, axis=0)
     rows = {
         "theta": np.concatenate([th_i, gt]),
         "length": np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - G, axis=1)]),
@@ -263,19 +269,13 @@ def build_tables(lz, disks):
         "tgt_theta": np.concatenate([th_o, np.zeros(ng)]),
         "dep": np.concatenate([dep, gq]),
         "arr": np.concatenate([arr, Gs]),
-        "seg": np.concatenate([seg, _goal_keys(lz, gd)]),
+        "seg": np.concatenate([seg, gk]),
         # the node at this disk's end (positive radius)
         "own": np.concatenate([seg * 2 + np.where(i_lo, 0, 1), np.full(ng, -1)]),
         "A": np.concatenate([A, Gs]),
         "B": np.concatenate([B, gq]),
         "a": np.concatenate([a, ga]),
     }
-    if active:
-        # (the bitangent rows passed this test above, with the same points: only the goal's)
-        reachable = np.ones(len(rows["a"]), dtype=bool)
-        reachable[len(a):] = rows_reachable_of(prob, T, ga, Cd[ga], gq, Gs)
-        if not reachable.all():
-            rows = {k: v[reachable] for k, v in rows.items()}
     rows = _near_test(prob, rows, Cd, near)
     # per table: its bitangents, then its goal tangents (stable)
     if nd > 1:
