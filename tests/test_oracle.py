@@ -741,8 +741,8 @@ def test_lazy_search_builds_few_arc_tables():
     sc = random_scenario(10000, seed=0)
     prob, S, G = problem.prepare(sc, 1e-10)
     lz = lazy._Lazy(prob, S, G)
-    best, parent = lz.search()
-    assert parent is None  # unreachable (proved by exhausting the start's component)
+    n_nodes, edges = lz.search()
+    assert edges is None  # unreachable (proved by exhausting the start's component)
     assert 0 < prob.arcs.n_slots < prob.m // 10
 
 

@@ -27,6 +27,9 @@ tests, same arithmetic), but only the part A* needs:
   than the straight distance it covers), so the goal's first pop is optimal, and an empty heap means
   every edge of the reachable part of the graph was generated: ``unreachable`` is a proof, as with the
   full graph.
+
+In worlds with reach bounds the loop runs as one compiled kernel (:mod:`.lazy_compiled`), which
+expands the same nodes in the same order; the tables and the collision tests stay here.
 """
 
 from __future__ import annotations
@@ -56,6 +59,9 @@ TABLE_SLACK = 0.5
 ALL_TABLES = 32
 #: ... and with at most this many, already the first one
 ALL_AT_ONCE = 8
+#: in worlds with reach bounds, run the search's loop compiled (:mod:`.lazy_compiled`); False runs
+#: the Python loop everywhere (the same result)
+COMPILED_SEARCH = True
 
 
 class WorkLimit(Exception):
@@ -65,6 +71,8 @@ class WorkLimit(Exception):
 class _Lazy:
     #: skip the expansion of nodes dominated along a free arc (see :meth:`search`); off only in tests
     prune_dominated = True
+    #: index each table's rows by their own end's node (``_Table.row_of``, for the Python loop)
+    index_rows = True
 
     def __init__(self, prob, S, G, work_limit=None):
         self.prob, self.S, self.G = prob, S, G
@@ -157,6 +165,28 @@ class _Lazy:
 
     # -- the search ---------------------------------------------------------------------------
     def search(self):
+        """Run A*: ``(n_nodes, edges)``, the number of nodes reached and the path's edges from the
+        start, each ``(at, table, row, sweep)`` (``at``: the ``(disk, theta)`` of the node it leaves,
+        None at the start), or None when the goal is unreachable. In worlds with reach bounds the
+        loop runs compiled (:mod:`.lazy_compiled`, :data:`COMPILED_SEARCH`), with the same result."""
+        if COMPILED_SEARCH and use_compiled(self.prob):
+            from .lazy_compiled import KernelSearch
+
+            self.index_rows = False  # (the kernel keeps its own index of the tables' rows)
+            return KernelSearch(self, TABLE_BATCH, TABLE_SLACK, _MIN_BATCH).run()
+        best, parent, info = self._search()
+        if parent is None:
+            return len(best), None
+        edges = []
+        node = _GOAL
+        while node != _START:
+            prev, t, r, sw = parent[node]
+            edges.append((None if prev == _START else info[prev], t, r, sw))
+            node = prev
+        edges.reverse()
+        return len(best), edges
+
+    def _search(self):
         prob = self.prob
         R = prob.R
         G = self.G
@@ -164,7 +194,6 @@ class _Lazy:
         # of the nodes expanded: the edge that reached them (previous node, its table, the row, the
         # arc's sweep), and their (disk, theta)
         parent, info = {}, {}
-        self.info = info
         closed = set()
         states = {}
         tables, fmin = self.tables, self.fmin
@@ -189,7 +218,7 @@ class _Lazy:
                 parent[node] = e[4:8]
                 disk, theta = info[node] = e[8:]
                 if node == _GOAL:
-                    return best, parent
+                    return best, parent, info
                 fc = order = None
                 if disk < 0:
                     t = self.start_table()
@@ -258,7 +287,7 @@ class _Lazy:
                     seq += 1
                     if td >= 0 and td not in tables and fn < fmin.get(td, inf):
                         fmin[td] = fn
-        return best, None
+        return best, None, info
 
     def run_keys(self, disk, theta):
         """The positions of the node ``(disk, theta)``'s key among the blocked runs' starts: after
@@ -295,30 +324,24 @@ def solve_lazy(scenario, prob, S, G, max_angle_step, work_limit=None) -> OracleR
                             f"{work_limit}): the tangent graph of this world is too large to search")
     lz = _Lazy(prob, S, G, work_limit)
     try:
-        best, parent = lz.search()
+        n_nodes, edges = lz.search()
     except WorkLimit as stop:
         return OracleResult("work_limit", f"stopped after {stop.args[0]} tangent-table rows (the work limit is "
                             f"{work_limit}): the tangent graph of this world is too large to search")
-    n_nodes = len(best)
     # free segments: tested in the search, or proved free when their table was built
     free = {s for s, v in lz.seg_free.items() if v}
     for t in lz.tables.values():
         free.update(t.seg[t.status == 1].tolist())
     n_edges = len(free)
-    if parent is None:
+    if edges is None:
         return OracleResult("unreachable", "the goal is not reachable from the start: the grown obstacles "
                             "and the bounds separate them", n_nodes=n_nodes, n_edges=n_edges)
     C, R = prob.C, prob.R
-    edges = []
-    node = _GOAL
-    while node != _START:
-        edges.append(parent[node])
-        node = parent[node][0]
     pieces = []
-    for prev, t, r, sw in reversed(edges):
+    for at, t, r, sw in edges:
         p, q = t.dep[r], t.arr[r]
-        if prev != _START and sw != 0.0:
-            disk, t0 = lz.info[prev]
+        if at is not None and sw != 0.0:
+            disk, t0 = at
             cen = (float(C[disk, 0]), float(C[disk, 1]))
             pieces.append(("arc", cen, float(R[disk]), t0, t0 + sw))
         # segments are stored in their tested orientation; the path runs dep -> arr

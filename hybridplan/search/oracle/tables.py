@@ -289,7 +289,9 @@ def build_tables(lz, disks):
     beg = np.searchsorted(prob.run_start, base - 1.5, side="left").tolist()
     end = np.searchsorted(prob.run_start, base + 7.5, side="left").tolist()
     h = np.linalg.norm(rows["arr"] - G, axis=1)
+    best = np.full(len(h), math.inf)
     pos = pos.tolist()
+    index_rows = lz.index_rows
     for k, disk in enumerate(disks.tolist()):
         s0, s1 = int(cut[k]), int(cut[k + 1])
         t = _Table()
@@ -298,13 +300,17 @@ def build_tables(lz, disks):
         n = s1 - s0
         t.h = h[s0:s1]
         t.status = rows["status"][s0:s1]
-        t.best = np.full(n, math.inf)
+        t.best = best[s0:s1]
+        t.row_of = {}
         if pos[k]:
             t.left, t.right, t.beg, t.end = left[s0:s1], right[s0:s1], beg[k], end[k]
-            t.row_of = dict(zip(t.own.tolist(), range(n)))
-        else:
-            t.row_of = {}
+            if index_rows:
+                t.row_of = dict(zip(t.own.tolist(), range(n)))
         lz.tables[disk] = t
+    # the batch's rows, of which the tables are consecutive slices (:mod:`.lazy_compiled` shares them)
+    return {"cut": cut, "beg": beg, "end": end, "pos": pos, "theta": rows["theta"], "length": rows["length"],
+            "h": h, "tgt_theta": rows["tgt_theta"], "best": best, "left": left, "right": right,
+            "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
 
 
 def _goal_keys(lz, gd):
