@@ -115,6 +115,26 @@ def test_end_test_on_a_batchs_own_runs_is_the_global_one(world, monkeypatch):
     assert 0.02 < np.concatenate(answers).mean() < 0.98
 
 
+def test_reach_tables_bins_on_blocked_runs_use_the_batchs_runs(monkeypatch):
+    """The reach tables' bins wholly on a blocked run (reach 0), looked up among the batch's runs,
+    are those of a lookup among every run: batches of 1 to 24 disks, with many disks built."""
+    sc = random_scenario(1000, seed=3, clearance=0.3)
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(1)
+    prob.ensure_arcs(rng.choice(prob.m, 600, replace=False))
+    n_zero = 0
+    for nd in (1, 5, 24):
+        disks = rng.choice(prob.m, nd, replace=False)
+        Cd, Rd = prob.C[disks], prob.R[disks]
+        got = reach.reach_tables(prob, Cd, Rd, disks)
+        with monkeypatch.context() as mp:
+            mp.setattr(type(prob), "runs_of", lambda self, base: (self.run_start, self.run_end))
+            every = reach.reach_tables(prob, Cd, Rd, disks)
+        assert np.array_equal(got, every)
+        n_zero += int(np.sum(got == 0.0))
+    assert n_zero > 0
+
+
 @pytest.mark.parametrize("cells", [True, False])
 def test_grid_walk_of_candidate_disks_gives_every_disks_pairs(cells, monkeypatch):
     """Tables that look at every disk find the same candidate pairs when they look only at the disks

@@ -185,21 +185,27 @@ class _Problem:
         if len(a) < SUBSET_KEYS or len(self.run_start) < SUBSET_RUNS:
             return self.ends_valid(disks[a], theta)
         base = self.arcs.slot[disks] * _KEY  # (point-disks: slot -1, no runs in their range)
-        lo = np.searchsorted(self.run_start, base - 1.5, side="left")
-        n = np.searchsorted(self.run_start, base + 7.5, side="left") - lo
-        if 4 * int(n.sum()) >= len(self.run_start):
-            starts, ends = self.run_start, self.run_end
-        else:
-            order = np.argsort(lo, kind="stable")
-            lo, n = lo[order], n[order]
-            idx = np.arange(int(n.sum())) + np.repeat(lo - (np.cumsum(n) - n), n)
-            starts, ends = self.run_start[idx], self.run_end[idx]
+        starts, ends = self.runs_of(base)
         key = base[a] + theta
         ok = np.searchsorted(starts, key, side="left") <= np.searchsorted(ends, key, side="right")
         if self.has_points:
             pt = self.is_point[disks][a]
             ok[pt] = self.point_ok[disks[a[pt]]]
         return ok
+
+    def runs_of(self, base):
+        """The blocked runs ``(starts, ends)`` of the built disks with key bases ``base`` (sorted by
+        key; all runs when those are a large share of them). A key of one of these disks falls on
+        the same run of its disk among them as among all runs, and a lookup that finds no run of
+        its disk at or before it finds none or another disk's, which ends below its disk's keys."""
+        lo = np.searchsorted(self.run_start, base - 1.5, side="left")
+        n = np.searchsorted(self.run_start, base + 7.5, side="left") - lo
+        if 4 * int(n.sum()) >= len(self.run_start):
+            return self.run_start, self.run_end
+        order = np.argsort(lo, kind="stable")
+        lo, n = lo[order], n[order]
+        idx = np.arange(int(n.sum())) + np.repeat(lo - (np.cumsum(n) - n), n)
+        return self.run_start[idx], self.run_end[idx]
 
     def arcs_free(self, disk, ta, tb, wrap):
         """Whether the ccw arc from ``ta`` to ``tb`` is free (``wrap``: from ``ta`` through 2 pi to ``tb``)."""

@@ -171,18 +171,21 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
     if len(pos):
         prob.ensure_arcs(disks[pos])
     if len(pos) and len(prob.run_start):
-        base = (prob.arcs.slot[disks[pos]] * _KEY)[:, None, None]
+        base = prob.arcs.slot[disks[pos]] * _KEY
         # a bin wholly on one blocked run has no valid row (bins that straddle angle 0 are left
-        # alone). Both sides at once: ``(disks, BINS, 2)``, like ``T``
-        ta, tb = _bin_tangent_angles(BINS)
-        ka, kb = base + ta, base + tb
-        j = np.searchsorted(prob.run_start, ka, side="right") - 1
-        jj = np.maximum(j, 0)
-        # (strictly: a run is open, its end angles are free)
-        inside = (j >= 0) & (prob.run_start[jj] < ka - 1e-9) & (prob.run_end[jj] > kb + 1e-9) & (tb <= _TWO_PI)
-        sub = T[pos]
-        sub[inside] = 0.0
-        T[pos] = sub
+        # alone). Both sides at once: ``(disks, BINS, 2)``, like ``T``. (Looked up among these
+        # disks' runs: the same run, or none that can hold the bin.)
+        starts, ends = prob.runs_of(base)
+        if len(starts):
+            ta, tb = _bin_tangent_angles(BINS)
+            ka, kb = base[:, None, None] + ta, base[:, None, None] + tb
+            j = np.searchsorted(starts, ka, side="right") - 1
+            jj = np.maximum(j, 0)
+            # (strictly: a run is open, its end angles are free)
+            inside = (j >= 0) & (starts[jj] < ka - 1e-9) & (ends[jj] > kb + 1e-9) & (tb <= _TWO_PI)
+            sub = T[pos]
+            sub[inside] = 0.0
+            T[pos] = sub
     return T
 
 
