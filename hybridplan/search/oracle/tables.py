@@ -208,12 +208,16 @@ def build_tables(lz, disks):
     pos = ~prob.is_point[disks]
     prob.ensure_arcs(disks[pos])
     # only the disks that a segment shorter than its reach can end on (see :mod:`.reach`)
-    near = None
-    if prob.ncirc and (reach_active(prob) or not NEAR_ONLY_WITH_REACH):
-        dist, idx = _trees(prob)[0].query(Cd, k=min(NEAR_TEST, prob.ncirc))
-        near = (np.asarray(dist).reshape(nd, -1), np.asarray(idx).reshape(nd, -1))
+    near = nearest = None
     active = reach_active(prob)
-    T = reach_tables(prob, Cd, Rd, disks, None if near is None else near[1]) if active else None
+    if prob.ncirc and (active or not NEAR_ONLY_WITH_REACH):
+        # one query for the near test and every round of the reach bounds (most tables of a batch
+        # take the last one)
+        k = min(NEAR_TEST, prob.ncirc)
+        dist, nearest = _trees(prob)[0].query(Cd, k=min(max(k, reach.NEAR[-1]) if active else k, prob.ncirc))
+        dist, nearest = np.asarray(dist).reshape(nd, -1), np.asarray(nearest).reshape(nd, -1)
+        near = (np.ascontiguousarray(dist[:, :k]), np.ascontiguousarray(nearest[:, :k]))
+    T = reach_tables(prob, Cd, Rd, disks, nearest) if active else None
     if prob.ncirc == 0:
         # without circles (no reach bounds, no near test) a disk's bitangent rows depend on the
         # world alone: they are kept on the problem, which later queries on it share
