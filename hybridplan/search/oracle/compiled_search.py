@@ -2,19 +2,19 @@
 
 :meth:`.lazy._Lazy.search` spends about a quarter of a crowded world's time in its Python loop: a
 heap pop, a few dictionary lookups per expansion and per candidate row. :func:`run` is the same
-loop over flat arrays (the search's state lives in :class:`.compiled_driver.KernelSearch`); it stops
+loop over flat arrays (the search's state lives in :class:`.lazy_compiled.KernelSearch`); it stops
 and returns to Python whenever it needs what only Python builds:
 
 - ``NEED_TABLES``: the node on top of the heap lies on a disk without a table. The kernel has chosen
   the batch (that disk and the others :meth:`.lazy._Lazy.table` would choose, from the same least
   ``f`` per disk, ties in the same order) and left the node on the heap;
 - ``NEED_TESTS``: rows of an expansion step have no collision answer yet; the step waits (its state
-  is kept) until Python has written the answers into the table's ``status``;
+  is kept) until Python has written the answers into the rows' ``status``;
 - ``NEED_SPACE``: an array is too small for the next step (the node is still on the heap).
 
 It runs the same arithmetic in the same order, with the same tie-breaking (``f``, then the push
 sequence), so the nodes expanded, their order and the path are the Python loop's bit for bit;
-``tests/test_oracle_passes.py`` checks that.
+``tests/test_oracle_kernel.py`` checks that.
 """
 
 from __future__ import annotations

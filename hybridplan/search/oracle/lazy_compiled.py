@@ -3,10 +3,9 @@
 
 :class:`KernelSearch` holds the search's state as flat arrays, builds what the kernel asks for (a
 batch of tables, the collision answers of a step's rows, more room) and resumes it. Tables are
-built by :func:`.tables.build_tables` as for the Python loop; the kernel reads each batch's rows
-where the tables keep them (the tables are slices of them), so the answers written by
-:meth:`.lazy._Lazy.test` and the arc costs written by the kernel are shared. The result is the
-Python loop's: the same nodes expanded in the same order, the same path.
+built by :func:`.tables.build_tables` as for the Python loop, and their rows copied into the
+kernel's row arrays; the answers that :meth:`.lazy._Lazy.test` writes into a table are copied
+after it. The result is the Python loop's: the same nodes expanded in the same order, the same path.
 """
 
 from __future__ import annotations

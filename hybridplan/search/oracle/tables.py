@@ -311,7 +311,7 @@ def build_tables(lz, disks):
             if index_rows:
                 t.row_of = dict(zip(t.own.tolist(), range(n)))
         lz.tables[disk] = t
-    # the batch's rows, of which the tables are consecutive slices (:mod:`.lazy_compiled` shares them)
+    # the batch's rows, of which the tables are consecutive slices (:mod:`.lazy_compiled` copies them)
     return {"cut": cut, "beg": beg, "end": end, "pos": pos, "theta": rows["theta"], "length": rows["length"],
             "h": h, "tgt_theta": rows["tgt_theta"], "best": best, "left": left, "right": right,
             "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
