@@ -135,7 +135,7 @@ def _pop(iv, hf, hi):
 
 
 @njit(cache=True, nogil=True)
-def _choose_batch(iv, disk, f, fmin_val, fmin_ord, batch_max, slack, out):
+def _choose_batch(disk, f, fmin_val, fmin_ord, batch_max, slack, out):
     """:meth:`.lazy._Lazy.table`'s batch: ``disk``, then up to ``batch_max - 1`` disks without a table
     of least pushed ``f`` (ties by first insertion, as ``heapq.nsmallest`` over a dict) at most
     ``f + slack``; their entries are removed. Returns the batch's size (written to ``out``)."""
@@ -195,7 +195,7 @@ def run(iv, hf, hi, nfl, nin, closed, steps, p_order, p_fs, p_sweep, p_cost, p_f
                 continue
             disk = nin[node, N_DISK]
             if disk >= 0 and tab_of_disk[disk] < 0:
-                iv[IV_OUT] = _choose_batch(iv, disk, f, fmin_val, fmin_ord, batch_max, slack, out)
+                iv[IV_OUT] = _choose_batch(disk, f, fmin_val, fmin_ord, batch_max, slack, out)
                 return NEED_TABLES
             tid = start_tab if disk < 0 else tab_of_disk[disk]
             n = tab[tid, T_N]

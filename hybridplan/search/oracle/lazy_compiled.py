@@ -22,8 +22,8 @@ from .tables import build_tables
 ROOM = 1024
 #: the row columns the kernel reads, and their types
 _COLUMNS = (("theta", np.float64), ("length", np.float64), ("h", np.float64), ("tgt_theta", np.float64),
-            ("best", np.float64), ("left", np.int64), ("right", np.int64), ("tgt", np.int64), ("tgt_disk", np.int64),
-            ("own", np.int64), ("status", np.int8))
+            ("left", np.int64), ("right", np.int64), ("tgt", np.int64), ("tgt_disk", np.int64), ("own", np.int64),
+            ("status", np.int8))
 
 
 class KernelSearch:
@@ -51,6 +51,8 @@ class KernelSearch:
         self.tab_of_disk = np.full(m, -1, dtype=np.int64)
         self.tables = []  # by table id
         self.rows = {name: np.zeros(4 * n, dtype=dt) for name, dt in _COLUMNS}
+        # the least g + arc with which an expanded node of its disk reaches each row's tangent point
+        self.rows["best"] = np.full(4 * n, math.inf)
         self.n_rows = 0
         self.own_map = _empty_map(8 * n)
         self.fmin_val, self.fmin_ord = np.full(m, math.inf), np.zeros(m, dtype=np.int64)
@@ -62,9 +64,9 @@ class KernelSearch:
         cut = np.asarray(cols["cut"], dtype=np.int64)
         n0, n = self.n_rows, int(cut[-1])
         if n0 + n > len(self.rows["status"]):
-            self.rows = {name: _grown(a, n0 + n) for name, a in self.rows.items()}
-        for name, a in self.rows.items():
-            a[n0:n0 + n] = cols[name]
+            self.rows = {name: _grown(a, n0 + n, math.inf if name == "best" else 0) for name, a in self.rows.items()}
+        for name, _ in _COLUMNS:
+            self.rows[name][n0:n0 + n] = cols[name]
         self.n_rows = n0 + n
         if 2 * self.n_rows > len(self.own_map[0]):  # (the own-end map at most half full)
             self.own_map = _rehashed(self.own_map, 2 * self.n_rows)
@@ -86,7 +88,7 @@ class KernelSearch:
         n = len(t.theta)
         zeros = np.zeros(n, dtype=np.int64)
         self._add_rows({"cut": [0, n], "beg": [0], "end": [0], "theta": t.theta, "length": t.length, "h": t.h,
-                        "tgt_theta": t.tgt_theta, "best": t.best, "left": zeros, "right": zeros, "tgt": t.tgt,
+                        "tgt_theta": t.tgt_theta, "left": zeros, "right": zeros, "tgt": t.tgt,
                         "tgt_disk": t.tgt_disk, "own": t.own, "status": t.status}, [-1], [0])
         # the start: node 0 (key -1, no disk), its entry first (sequence 0)
         K.map_put(*self.node_map, -1, 0)
@@ -171,11 +173,11 @@ def _rehashed(kv, need):
     return out
 
 
-def _grown(a, need):
-    """``a`` with at least ``need`` rows (doubled), the first rows kept."""
+def _grown(a, need, fill=0):
+    """``a`` with at least ``need`` rows (doubled), the first rows kept, the new ones ``fill``."""
     size = len(a)
     while size < need:
         size *= 2
-    out = np.zeros((size,) + a.shape[1:], dtype=a.dtype)
+    out = np.full((size,) + a.shape[1:], fill, dtype=a.dtype)
     out[: len(a)] = a
     return out

@@ -313,7 +313,7 @@ def build_tables(lz, disks):
         lz.tables[disk] = t
     # the batch's rows, of which the tables are consecutive slices (:mod:`.lazy_compiled` copies them)
     return {"cut": cut, "beg": beg, "end": end, "pos": pos, "theta": rows["theta"], "length": rows["length"],
-            "h": h, "tgt_theta": rows["tgt_theta"], "best": best, "left": left, "right": right,
+            "h": h, "tgt_theta": rows["tgt_theta"], "left": left, "right": right,
             "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
 
 
