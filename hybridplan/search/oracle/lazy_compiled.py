@@ -31,8 +31,8 @@ class KernelSearch:
     ``(n_nodes, edges)`` as :meth:`.lazy._Lazy.search` does.
 
     The tables' rows are copied into one array per column (grown by doubling) as their batches are
-    built. Of those the kernel writes only ``best``, which only it reads; the collision answers
-    that :meth:`.lazy._Lazy.test` writes into a table's ``status`` are copied over."""
+    built, and the collision answers that :meth:`.lazy._Lazy.test` writes into a table's
+    ``status`` after it; ``best`` (the arc costs reached per row) is the kernel's own."""
 
     def __init__(self, lz, batch_max, slack, min_batch):
         self.lz = lz
