@@ -170,13 +170,14 @@ def _index_tables(iv, tab, r_own, own_keys, own_vals, n_tabs):
 
 
 @njit(cache=True, nogil=True)
-def run(iv, hf, hi, nfl, nin, closed, steps, p_order, p_fs, p_sweep, p_cost, p_fc, tab, tab_of_disk, n_tabs,
+def run(iv, hf, hi, nfl, nin, closed, steps, p_order, p_fs, p_sweep, p_cost, fc_buf, tab, tab_of_disk, n_tabs,
         r_theta, r_length, r_h, r_tgt_theta, r_best, r_left, r_right, r_tgt, r_tgt_disk, r_own, r_status,
         node_keys, node_vals, own_keys, own_vals, fmin_val, fmin_ord, is_point, R, run_start, slot, key_unit, prune,
         batch_max, slack, min_batch, start_tab, out):
     """Run the search until it ends (``DONE``: the goal popped; ``EMPTY``: the heap is empty) or
     needs Python (see the module docstring); returns the code. ``out`` gets a table batch's disks or
-    the rows to test (``iv[IV_OUT]`` of them). The tables' rows are in the ``r_*`` arrays (table
+    the rows to test (``iv[IV_OUT]`` of them); ``fc_buf`` is scratch for a step's keys (as long as
+    the largest table). The tables' rows are in the ``r_*`` arrays (table
     ``t``: rows ``tab[t, T_S0]`` on); ``node`` maps node keys to node indices, ``own`` own-end node
     keys to rows (open-addressing maps, at most half full)."""
     _index_tables(iv, tab, r_own, own_keys, own_vals, n_tabs)
@@ -210,7 +211,7 @@ def run(iv, hf, hi, nfl, nin, closed, steps, p_order, p_fs, p_sweep, p_cost, p_f
                 return DONE
             s0 = tab[tid, T_S0]
             off = iv[IV_POOL]
-            sweep, cost, fc, order = p_sweep[off:off + n], p_cost[off:off + n], p_fc[off:off + n], p_order[off:off + n]
+            sweep, cost, fc, order = p_sweep[off:off + n], p_cost[off:off + n], fc_buf[:n], p_order[off:off + n]
             length, h = r_length[s0:s0 + n], r_h[s0:s0 + n]
             if disk < 0 or is_point[disk] or n == 0:
                 for r in range(n):

@@ -46,7 +46,7 @@ class KernelSearch:
         self.closed = np.zeros(n, dtype=np.bool_)
         self.node_map = _empty_map(2 * n)
         self.steps = np.zeros((n, 5), dtype=np.int64)
-        self.pools = [np.zeros(4 * n, dtype=np.int64)] + [np.zeros(4 * n) for _ in range(4)]  # order, fs, sweep, cost, fc
+        self.pools = [np.zeros(4 * n, dtype=np.int64)] + [np.zeros(4 * n) for _ in range(3)]  # order, fs, sweep, cost
         self.tab = np.zeros((n, 6), dtype=np.int64)
         self.tab_of_disk = np.full(m, -1, dtype=np.int64)
         self.tables = []  # by table id
@@ -57,6 +57,7 @@ class KernelSearch:
         self.own_map = _empty_map(8 * n)
         self.fmin_val, self.fmin_ord = np.full(m, math.inf), np.zeros(m, dtype=np.int64)
         self.out = np.zeros(64, dtype=np.int64)
+        self.fc = np.zeros(64)  # (scratch of the kernel, as long as ``out``)
 
     # -- tables ---------------------------------------------------------------------------------
     def _add_rows(self, cols, disks, pos):
@@ -81,6 +82,7 @@ class KernelSearch:
                 self.tab_of_disk[disk] = tid
         if len(disks) and len(self.out) < int(sizes.max()) + 64:
             self.out = np.zeros(2 * (int(sizes.max()) + 64), dtype=np.int64)
+            self.fc = np.zeros(len(self.out))
 
     def _start(self):
         lz = self.lz
@@ -122,7 +124,7 @@ class KernelSearch:
         batch_max, slack, min_batch = self.params
         while True:
             r = self.rows
-            code = K.run(self.iv, self.hf, self.hi, self.nfl, self.nin, self.closed, self.steps, *self.pools,
+            code = K.run(self.iv, self.hf, self.hi, self.nfl, self.nin, self.closed, self.steps, *self.pools, self.fc,
                          self.tab, self.tab_of_disk, len(self.tables), r["theta"], r["length"], r["h"], r["tgt_theta"],
                          r["best"], r["left"], r["right"], r["tgt"], r["tgt_disk"], r["own"], r["status"],
                          *self.node_map, *self.own_map, self.fmin_val, self.fmin_ord, prob.is_point, prob.R,
