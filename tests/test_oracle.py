@@ -905,11 +905,10 @@ def test_near_test_of_table_rows_is_exact(k, complete, monkeypatch):
     real = tables._near_test
 
     def spy(prob_, rows, *args):
-        out = real(prob_, rows, *args)
-        kept = set(out["seg"].tolist())
-        seen["dropped"] = np.array([s not in kept for s in rows["seg"].tolist()])
+        keep = real(prob_, rows, *args)
+        seen["dropped"] = ~keep
         seen["rows"] = rows
-        return out
+        return keep
 
     monkeypatch.setattr(tables, "_near_test", spy)
     tables.build_tables(lz, disks)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from hybridplan import random_scenario
-from hybridplan.search.oracle import clear_caches, geometry, problem, reach, shortest_path
+from hybridplan.search.oracle import clear_caches, disk_grid, geometry, problem, reach, shortest_path
 
 from test_oracle import mixed_world
 
@@ -221,6 +221,94 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
         dropped += int((~maybe).sum())
         exact_dropped += int((~exact).sum())
     assert kept > 0 and dropped >= 0.75 * exact_dropped > 0
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_screened_rows_are_the_numpy_rows_both_tests_keep(k, monkeypatch):
+    """The compiled pass of a batch's first row filters (:func:`.tables._screened_rows`) gives, bit for
+    bit and in the same order, the rows of :func:`.geometry._bitangent_angles` whose own end
+    :meth:`ends_valid_on` finds free and which :func:`.compiled.rows_maybe_within_reach` keeps:
+    circles with and without clearance, a crowded world, polygons with point-disks (clearance 0),
+    batches of one disk and of many. Most pairs' rows are dropped by one test or the other."""
+    from hybridplan.search.oracle import tables
+    from hybridplan.search.oracle.compiled import rows_maybe_within_reach
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = [random_scenario(1000, seed=1, clearance=0.3), random_scenario(400, seed=0),
+          random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
+          mixed_world(0), mixed_world(2)][k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    rows = dropped = 0
+    for size in (1, 24, 24, 7):
+        disks = rng.choice(prob.m, min(size, prob.m), replace=False)
+        T = reach.reach_tables(prob, prob.C[disks], prob.R[disks], disks)
+        pa, J = reach.candidate_pairs(prob, T, prob.C[disks], prob.R[disks], disks)
+        own = disks[pa]
+        I, J = np.minimum(own, J), np.maximum(own, J)
+        lo, hi, typ, tlo, thi, a = geometry._bitangent_angles(prob.C, prob.R, I, J, tag=pa)
+        i_lo = lo == disks[a]
+        other, th_i, th_o = np.where(i_lo, hi, lo), np.where(i_lo, tlo, thi), np.where(i_lo, thi, tlo)
+        ok = prob.ends_valid_on(disks, a, th_i)
+        maybe = np.empty(len(a), dtype=bool)
+        rows_maybe_within_reach(T, np.arange(len(a)), a, disks, i_lo, other, typ, th_i, prob.C, prob.R,
+                                reach.margin(prob), maybe)
+        keep = ok & maybe
+        want = (lo, hi, typ, i_lo, other, th_i, th_o, a)
+        got = tables._screened_rows(prob, T, disks, I, J, pa)
+        for x, y in zip(got, want):
+            assert x.dtype.kind == y.dtype.kind and x.tobytes() == y[keep].tobytes()
+        rows += int(keep.sum())
+        dropped += int((~keep).sum())
+    assert rows > 0 and dropped > rows
+
+
+def test_compiled_run_counts_are_searchsorted():
+    """The compiled end test's run counts are ``np.searchsorted``'s, left and right, on keys equal to
+    entries (a tangent point at a run's end is free), between them and beyond both ends."""
+    from hybridplan.search.oracle.compiled import count_at_most, count_below
+
+    rng = np.random.default_rng(0)
+    for n in (0, 1, 2, 7, 64):
+        a = np.sort(rng.integers(0, 6, n).astype(float))
+        keys = np.concatenate([a, rng.uniform(-1.0, 7.0, 20), [-np.inf, np.inf]])
+        assert [count_below(a, k) for k in keys] == np.searchsorted(a, keys, side="left").tolist()
+        assert [count_at_most(a, k) for k in keys] == np.searchsorted(a, keys, side="right").tolist()
+
+
+def _circle_lattice(n):
+    """``n`` by ``n`` equal circles at integer coordinates: many neighbours at exactly equal distances."""
+    from hybridplan.scenario import Scenario
+    from hybridplan.world import Circle, World
+
+    obs = tuple(Circle((float(i), float(j)), 0.3) for i in range(n) for j in range(n))
+    return Scenario("circle-lattice", World((-1.0, -1.0, n + 0.0, n + 0.0), obs), (-0.5, -0.5), (n - 0.5, n - 0.5))
+
+
+@pytest.mark.parametrize("k", range(5))
+def test_nearest_circles_are_a_kd_trees(k, monkeypatch):
+    """The grid walk's nearest circles (:func:`.disk_grid.nearest_circles`) are a k-d tree's: the same
+    sorted distances for the first columns, the same distances (as a multiset) for all ``k``, distinct
+    circles only. Circles with and without clearance, a crowded world, a lattice of equal distances,
+    polygons (point-disks, some outside the circles' bounding box) and fewer circles than ``k``."""
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = [random_scenario(1000, seed=1, clearance=0.3),
+          random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
+          _circle_lattice(30), mixed_world(2), random_scenario(200, seed=3)][k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    disks = rng.choice(prob.m, min(60, prob.m), replace=False)
+    want_k = min(384, prob.ncirc)
+    dist, idx = disk_grid.nearest_circles(prob, prob.C[disks], want_k, min(96, want_k))
+    kd, ki = reach._trees(prob)[0].query(prob.C[disks], k=want_k)
+    kd = np.asarray(kd).reshape(len(disks), -1)
+    d_all = np.hypot(*(prob.C[idx] - prob.C[disks][:, None]).transpose(2, 0, 1))
+    assert np.allclose(dist, kd[:, : dist.shape[1]], rtol=1e-12, atol=0.0)
+    assert np.allclose(d_all[:, : dist.shape[1]], dist, rtol=1e-12, atol=0.0)
+    assert np.allclose(np.sort(d_all, axis=1), kd, rtol=1e-12, atol=0.0)
+    assert all(len(set(row)) == want_k for row in idx.tolist()) and idx.max() < prob.ncirc
+    if k == 2:  # (the lattice: ties at the last distance kept)
+        assert np.any(np.sum(kd == kd[:, -1:], axis=1) > 1)
 
 
 @pytest.mark.parametrize("bound", [1, 7, 1 << 16, (1 << 16) + 1, 1 << 40, 1 << 61])

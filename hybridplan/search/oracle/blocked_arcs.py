@@ -17,6 +17,7 @@ hundred disks of a 10 000-disk world pays for those few hundred only.
 from __future__ import annotations
 
 import math
+from itertools import chain
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -142,9 +143,9 @@ class ArcRuns:
             J = np.tile(self._pos, n)
         elif len(self._pos) > 1:
             nb = self._neighbours().query_ball_point(C, R + self._rmax + e, return_sorted=False)
-            lens = np.fromiter((len(x) for x in nb), dtype=np.int64, count=n)
+            lens = np.fromiter(map(len, nb), dtype=np.int64, count=n)
             I = np.repeat(np.arange(n), lens)
-            J = self._pos[np.fromiter((j for x in nb for j in x), dtype=np.int64, count=int(lens.sum()))]
+            J = self._pos[np.fromiter(chain.from_iterable(nb), dtype=np.int64, count=int(lens.sum()))]
         if I is not None:
             keep = disks[I] != J
             I, J = I[keep], J[keep]

@@ -8,10 +8,12 @@ per element:
 - :func:`cover_bins`: :func:`.reach._cover_bins`, each circle evaluated on the bins of its direction
   interval (widened by a bin either way against rounding) with the exact cover conditions, the
   least ``tau + slack`` kept per bin (as ``np.minimum.at`` does); :func:`open_counts` the open bins
-  left after a round;
+  left after a round; :func:`reach_batch` every round of a batch and its blocked bins in one call;
 - :func:`.compiled_candidates.kept_pairs` (a module of its own): :func:`.reach.candidate_pairs`;
 - :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`; :func:`rows_maybe_within_reach`, a
-  screen before it that needs no tangent point (it drops only rows the exact test drops);
+  screen before it that needs no tangent point (it drops only rows the exact test drops; per row
+  :func:`maybe_within`, which :mod:`.compiled_rows` shares); :func:`count_below` and
+  :func:`count_at_most`, ``np.searchsorted``'s counts for the run lookups;
 - :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
 - :func:`segments_hit` and :func:`points_in_circles`: the grown circles' part of
   :meth:`.problem._Problem.segments_free_batch` and :meth:`.problem._Problem.points_blocked`;
@@ -33,7 +35,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cover_bins", "open_counts", "rows_within_reach", "rows_maybe_within_reach", "near_blocked", "segments_hit",
+__all__ = ["cover_bins", "open_counts", "reach_batch", "count_below", "count_at_most", "rows_within_reach",
+           "rows_maybe_within_reach", "maybe_within", "near_blocked", "segments_hit",
            "points_in_circles", "arc_rows"]
 
 
@@ -288,34 +291,111 @@ def rows_maybe_within_reach(T, sel, a, own, i_lo, other, typ, theta, C, R, m, ou
     more bins either way (a direction off by less than a bin), both sides where the segment is too
     short for a sure side, and allows the points' rounding (``slack``) in the length: it drops only
     what the exact test drops."""
-    bins = T.shape[1]
-    two_pi = 2.0 * math.pi
-    dpsi = two_pi / bins
     for k in range(len(sel)):
         r = sel[k]
         t = a[r]
-        i, j = own[t], other[r]
-        dx, dy = C[j, 0] - C[i, 0], C[j, 1] - C[i, 1]
-        d = math.hypot(dx, dy)
-        rr = R[i] - R[j] if typ[r] < 2 else R[i] + R[j]
-        L = math.sqrt(max(d * d - rr * rr, 0.0))
-        up = typ[r] == 1 or typ[r] == 3 if i_lo[r] else typ[r] == 0 or typ[r] == 3
-        psi = theta[r] + (0.5 * math.pi if up else -0.5 * math.pi)
-        if psi < 0.0:
-            psi += two_pi
-        elif psi >= two_pi:
-            psi -= two_pi
-        b = min(int(psi / dpsi), bins - 1)
-        sure = L > 1e-6 * d
-        side = 0 if up or R[i] == 0.0 else 1
-        tw = -np.inf
-        for q in range(b - 2, b + 3):
-            kb = q + bins if q < 0 else q - bins if q >= bins else q
-            v = T[t, kb, side] if sure else max(T[t, kb, 0], T[t, kb, 1])
-            if v > tw:
-                tw = v
-        slack = 1e-9 * (d + R[i] + R[j]) + 1e-12 * (abs(C[i, 0]) + abs(C[i, 1]) + abs(C[j, 0]) + abs(C[j, 1]))
-        out[k] = not L > tw + m + slack
+        out[k] = maybe_within(T, t, own[t], other[r], typ[r], i_lo[r], theta[r], C, R, m)
+
+
+@njit(cache=True, nogil=True)
+def maybe_within(T, t, i, j, typ, i_lo, theta, C, R, m):
+    """:func:`rows_maybe_within_reach` of one row: a bitangent of type ``typ`` from disk ``i`` (the
+    pair's lower disk when ``i_lo``) at angle ``theta`` to disk ``j``, table ``t`` of ``T``."""
+    bins = T.shape[1]
+    two_pi = 2.0 * math.pi
+    dpsi = two_pi / bins
+    dx, dy = C[j, 0] - C[i, 0], C[j, 1] - C[i, 1]
+    d = math.hypot(dx, dy)
+    rr = R[i] - R[j] if typ < 2 else R[i] + R[j]
+    L = math.sqrt(max(d * d - rr * rr, 0.0))
+    up = typ == 1 or typ == 3 if i_lo else typ == 0 or typ == 3
+    psi = theta + (0.5 * math.pi if up else -0.5 * math.pi)
+    if psi < 0.0:
+        psi += two_pi
+    elif psi >= two_pi:
+        psi -= two_pi
+    b = min(int(psi / dpsi), bins - 1)
+    sure = L > 1e-6 * d
+    side = 0 if up or R[i] == 0.0 else 1
+    tw = -np.inf
+    for q in range(b - 2, b + 3):
+        kb = q + bins if q < 0 else q - bins if q >= bins else q
+        v = T[t, kb, side] if sure else max(T[t, kb, 0], T[t, kb, 1])
+        if v > tw:
+            tw = v
+    slack = 1e-9 * (d + R[i] + R[j]) + 1e-12 * (abs(C[i, 0]) + abs(C[i, 1]) + abs(C[j, 0]) + abs(C[j, 1]))
+    return not L > tw + m + slack
+
+
+@njit(cache=True, nogil=True)
+def reach_batch(C, R, eps, centers, radii, disks, nearest, ks, open_max, m, no_open, cs, sn, pos, base, starts,
+                ends, ta, tb, T):
+    """:func:`.reach.reach_tables`' rounds and blocked bins for one batch, in place on ``T`` (infinite).
+
+    Round ``r`` lowers the reaches of the tables left by circles ``nearest[t, ks[r - 1]:ks[r]]``
+    (:func:`cover_bins`; from the second round on only where a bin of the cone was open when the
+    round began); a table goes on to the next round while it has an open bin, and at most
+    ``open_max``. Then a bin of a positive-radius table ``pos[i]`` whose tangent points lie wholly
+    on one of its blocked runs (``starts``, ``ends``: runs of the batch, key base ``base[i]``; ``ta``,
+    ``tb``: the bins' tangent angles) gets reach 0, strictly inside the run."""
+    nd = len(disks)
+    sel = np.arange(nd)
+    k_done = 0
+    for r in range(len(ks)):
+        w = ks[r] - k_done
+        tb_ = np.empty(len(sel) * w, np.int64)
+        ci = np.empty(len(sel) * w, np.int64)
+        for i in range(len(sel)):
+            for j in range(w):
+                tb_[i * w + j] = sel[i]
+                ci[i * w + j] = nearest[sel[i], k_done + j]
+        if r == 0:
+            cover_bins(C, R, eps, centers, radii, disks, tb_, ci, m, no_open, False, cs, sn, T)
+        else:
+            cover_bins(C, R, eps, centers, radii, disks, tb_, ci, m, np.isinf(T), True, cs, sn, T)
+        k_done = ks[r]
+        n_open = np.empty(len(sel), dtype=np.int64)
+        open_counts(T, sel, n_open)
+        sel = sel[(n_open > 0) & (n_open <= open_max)]
+        if len(sel) == 0:
+            break
+    two_pi = 2.0 * math.pi
+    for i in range(len(pos)):
+        p = pos[i]
+        for b in range(T.shape[1]):
+            for s in range(2):
+                if not tb[b, s] <= two_pi:
+                    continue
+                ka = base[i] + ta[b, s]
+                j = count_at_most(starts, ka) - 1
+                if j >= 0 and starts[j] < ka - 1e-9 and ends[j] > base[i] + tb[b, s] + 1e-9:
+                    T[p, b, s] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def count_below(a, key):
+    """``np.searchsorted(a, key, side="left")``: the number of entries of sorted ``a`` below ``key``."""
+    lo, hi = 0, len(a)
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if a[mid] < key:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def count_at_most(a, key):
+    """``np.searchsorted(a, key, side="right")``: the number of entries of sorted ``a`` at most ``key``."""
+    lo, hi = 0, len(a)
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if a[mid] <= key:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @njit(cache=True, nogil=True)

@@ -5,7 +5,7 @@ cone read by a loop over the cone's bins instead of a sparse table of window max
 maximum), after a screen by the widened eighth of the turn that holds the cone. A table without an
 open bin looks only at the disks the k-d tree finds within its largest reach
 (:func:`.reach._near_candidates`); the other tables look at the disks of the cells of a uniform
-grid (:func:`.reach.disk_cells`) that may hold a disk the test keeps: a cell is skipped only when
+grid (:func:`.disk_grid.disk_cells`) that may hold a disk the test keeps: a cell is skipped only when
 every point of it is beyond the disc of the table's largest (finite) reach and, for a table with
 open bins, outside every wedge of open bins widened by the cell's half-diagonal. The disks it holds
 are then dropped by the test anyway, so the pairs are those of a look at every disk.
@@ -31,7 +31,7 @@ def kept_pairs(T, centers, radii, own, C, R, disks, first, count, col, m, cell_b
     them). Table ``a`` looks at the disks ``disks[col[first[a]:first[a] + count[a]]]``,
     or at every disk of ``disks`` where ``count[a] < 0`` (:func:`.reach._near_candidates`): then at
     those of the cells that may hold one it keeps (:func:`_cells_ahead`), given ``cell_box``,
-    ``cell_start`` and ``cell_items``, a grid of the positions into ``disks`` (:func:`.reach.disk_cells`;
+    ``cell_start`` and ``cell_items``, a grid of the positions into ``disks`` (:func:`.disk_grid.disk_cells`;
     with no cell, ``cell_start`` of length 1, at every disk).
 
     Table ``a`` keeps disk ``j`` unless it lies beyond the table's largest finite reach and no bin

@@ -146,14 +146,12 @@ def _wrap_angle(x):
     return np.where(x < 0.0, x + _TWO_PI, np.where(x >= _TWO_PI, x - _TWO_PI, x + 0.0))
 
 
-def _bitangent_angles(C, R, I, J, tag=None):
-    """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
-    where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
-    tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``. With ``tag`` (one value per
-    pair) the tag of each bitangent's pair is returned too, as a sixth array.
-
-    Ordered by type, then as the pairs; the four types are computed in one flat array of
-    ``4 * pairs`` and selected with one mask (the inner ones, types 2 and 3, come last)."""
+def pair_angles(C, R, I, J):
+    """The angles of the bitangents of disk pairs ``(I, J)``, per pair: ``(phi, bo, bi, outer_ok,
+    both_pt, inner)``. The outer ones are at ``phi +- bo`` on both disks, the inner ones at ``phi +-
+    bi`` on disk ``I`` and opposite on disk ``J`` (before wrapping into ``[0, 2 pi)``); ``outer_ok``:
+    the pair has outer bitangents (both when ``~both_pt``, one for two point-disks), ``inner``: inner
+    ones (none with a point-disk: they coincide with the outer ones)."""
     x, y = C[:, 0], C[:, 1]
     dx = x[J] - x[I]
     dy = y[J] - y[I]
@@ -169,7 +167,18 @@ def _bitangent_angles(C, R, I, J, tag=None):
     bi = np.arccos(np.clip((RI + RJ) / dd, -1.0, 1.0))
     # outer: the same normal at both ends, a pair of points needs only one segment; inner:
     # opposite normals, with a point-disk they coincide with the outer ones
-    inner = inner_ok & ~any_pt
+    return phi, bo, bi, outer_ok, both_pt, inner_ok & ~any_pt
+
+
+def _bitangent_angles(C, R, I, J, tag=None):
+    """The bitangents of disk pairs ``(I, J)`` as angles: ``(I, J, typ, thI, thJ)`` per bitangent,
+    where ``typ`` is 0/1 for the outer ones and 2/3 for the inner ones, and ``thI`` / ``thJ`` are the
+    tangent points' angles on disks ``I`` / ``J`` in ``[0, 2 pi)``. With ``tag`` (one value per
+    pair) the tag of each bitangent's pair is returned too, as a sixth array.
+
+    Ordered by type, then as the pairs; the four types are computed in one flat array of
+    ``4 * pairs`` and selected with one mask (the inner ones, types 2 and 3, come last)."""
+    phi, bo, bi, outer_ok, both_pt, inner = pair_angles(C, R, I, J)
     n = len(phi)
     k = np.flatnonzero(np.concatenate([outer_ok, outer_ok & ~both_pt, inner, inner]))
     typ = k // max(n, 1)

@@ -33,7 +33,7 @@ finds in it (:func:`_near_candidates`): at 10 000 circles a table's candidates c
 With an open bin, a disk beyond the disc of the largest *finite* reach is kept only if its cone holds
 an open bin (the compiled pass drops the others by the wedges of open bins, without trigonometry).
 The tables that would look at every disk look only at those of the cells of a uniform grid
-(:func:`disk_cells`) that meet that disc or a wedge: the cells skipped hold only disks it drops.
+(:func:`.disk_grid.disk_cells`) that meet that disc or a wedge: the cells skipped hold only disks it drops.
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ from itertools import chain
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .disk_grid import disk_cells
 from .geometry import _KEY, _TWO_PI
 
 #: number of direction bins of a reach table
@@ -118,14 +119,15 @@ def reach_table(prob, center, radius, disk=-1):
                         np.array([int(disk)]))[0]
 
 
-def reach_tables(prob, centers, radii, disks, nearest=None):
+def reach_tables(prob, centers, radii, disks, nearest=None, runs=None):
     """:func:`reach_table` of several disks at once: array ``(len(disks), BINS, 2)``.
 
     ``centers`` ``(n, 2)``, ``radii`` ``(n,)`` and ``disks`` ``(n,)`` (index, or -1 for a point that
     is no disk). Every table is bounded by its :data:`NEAR` ``[0]`` nearest circles; the tables left
     with a few open bins are then bounded by the next nearest ones as well (on every bin: a bound
     from any subset of blockers is valid, and the minimum of valid bounds is one). ``nearest``: the
-    indices ``(n, k)`` of the ``k`` circles nearest to each centre, nearest first, if known.
+    indices ``(n, k)`` of the ``k`` circles nearest to each centre, nearest first, if known; ``runs``:
+    the blocked runs ``(starts, ends)`` of ``disks`` (:meth:`.problem._Problem.runs_of`), if known.
     """
     nd = len(disks)
     T = np.full((nd, BINS, 2), np.inf)
@@ -138,6 +140,19 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
     if compiled:
         from .compiled import cover_bins, open_counts
 
+    ks = []
+    for k_near in NEAR:  # (the rounds' numbers of nearest circles, up to all circles)
+        ks.append(min(k_near, prob.ncirc))
+        if ks[-1] >= prob.ncirc:
+            break
+    if compiled and nearest is not None and nearest.shape[1] >= ks[-1]:
+        # every round and the blocked bins in one compiled pass
+        from .compiled import reach_batch
+
+        pos, base, starts, ends = _blocked_runs(prob, disks, runs)
+        reach_batch(prob.C, prob.R, prob.eps, centers, radii, disks, nearest, np.array(ks, dtype=np.int64), OPEN_MAX,
+                    m, _NO_OPEN, *_bin_dirs(), pos, base, starts, ends, *_bin_tangent_angles(BINS), T)
+        return T
     sel = np.arange(nd)
     k_done = 0
     for k_near in NEAR:
@@ -167,26 +182,38 @@ def reach_tables(prob, centers, radii, disks, nearest=None):
         sel = sel[(n_open > 0) & (n_open <= OPEN_MAX)]
         if not len(sel):
             break
+    # a bin wholly on one blocked run has no valid row (bins that straddle angle 0 are left
+    # alone). Both sides at once: ``(disks, BINS, 2)``, like ``T``.
+    pos, base, starts, ends = _blocked_runs(prob, disks, runs)
+    if len(starts):
+        ta, tb = _bin_tangent_angles(BINS)
+        ka, kb = base[:, None, None] + ta, base[:, None, None] + tb
+        j = np.searchsorted(starts, ka, side="right") - 1
+        jj = np.maximum(j, 0)
+        # (strictly: a run is open, its end angles are free)
+        inside = (j >= 0) & (starts[jj] < ka - 1e-9) & (ends[jj] > kb + 1e-9) & (tb <= _TWO_PI)
+        sub = T[pos]
+        sub[inside] = 0.0
+        T[pos] = sub
+    return T
+
+
+_NO_RUNS = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0))
+
+
+def _blocked_runs(prob, disks, runs=None):
+    """The positive-radius tables of ``disks`` (-1: a point) and their runs, for the blocked bins of
+    :func:`reach_tables`: ``(pos, base, starts, ends)``, the positions in ``disks``, their key bases
+    and the runs of those disks (:meth:`.problem._Problem.runs_of`: the same run as among all runs,
+    or none that can hold a bin; ``runs`` if given, those of all of ``disks``, which are the same:
+    a point-disk has none), built now; no runs when there are none."""
     pos = np.nonzero((disks >= 0) & ~prob.is_point[np.maximum(disks, 0)])[0]
     if len(pos):
         prob.ensure_arcs(disks[pos])
-    if len(pos) and len(prob.run_start):
-        base = prob.arcs.slot[disks[pos]] * _KEY
-        # a bin wholly on one blocked run has no valid row (bins that straddle angle 0 are left
-        # alone). Both sides at once: ``(disks, BINS, 2)``, like ``T``. (Looked up among these
-        # disks' runs: the same run, or none that can hold the bin.)
-        starts, ends = prob.runs_of(base)
-        if len(starts):
-            ta, tb = _bin_tangent_angles(BINS)
-            ka, kb = base[:, None, None] + ta, base[:, None, None] + tb
-            j = np.searchsorted(starts, ka, side="right") - 1
-            jj = np.maximum(j, 0)
-            # (strictly: a run is open, its end angles are free)
-            inside = (j >= 0) & (starts[jj] < ka - 1e-9) & (ends[jj] > kb + 1e-9) & (tb <= _TWO_PI)
-            sub = T[pos]
-            sub[inside] = 0.0
-            T[pos] = sub
-    return T
+    if not (len(pos) and len(prob.run_start)):
+        return _NO_RUNS
+    base = prob.arcs.slot[disks[pos]] * _KEY
+    return (pos, base) + tuple(prob.runs_of(base) if runs is None else runs)
 
 
 def _cover_bins(prob, Tf, centers, radii, disks, tb, ci, m, open_=None):
@@ -341,35 +368,9 @@ def _near_candidates(prob, T, centers, radii, disks, m):
 
 
 #: tables that would look at every disk look only at those of the cells of a uniform grid that may
-#: hold a candidate (:func:`disk_cells`, :func:`.compiled_candidates.kept_pairs`); False: at every disk
+#: hold a candidate (:func:`.disk_grid.disk_cells`, :func:`.compiled_candidates.kept_pairs`); False: at every disk
 CELLS = True
-#: disks per cell of that grid, on average
-CELL_DISKS = 8
 _NO_CELLS = (np.zeros(5), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
-
-
-def disk_cells(prob):
-    """A uniform grid of the disk centres, built once per problem: ``(box, start, items)`` with
-    ``box = (x0, y0, h, nx, ny)`` (cells of side ``h`` over the centres' bounding box, about
-    :data:`CELL_DISKS` disks each) and cell ``ix * ny + iy`` holding the disks
-    ``items[start[c]:start[c + 1]]``."""
-    cells = getattr(prob, "_disk_cells", None)
-    if cells is None:
-        x, y = prob.C[:, 0], prob.C[:, 1]
-        x0, y0 = float(x.min()), float(y.min())
-        w, ht = float(x.max()) - x0, float(y.max()) - y0
-        n = max(1, prob.m // CELL_DISKS)
-        h = math.sqrt(max(w * ht, 1e-300) / n) if w > 0 and ht > 0 else max(w, ht, 1e-300) / n
-        h = max(h, max(w, ht) / 4096, 1e-300)  # (at most 4096 cells a side)
-        nx, ny = int(w / h) + 1, int(ht / h) + 1
-        # (a centre on a cell's edge may land in either cell: the walk allows for rounding)
-        ix = np.minimum(((x - x0) * (1.0 / h)).astype(np.int64), nx - 1)
-        iy = np.minimum(((y - y0) * (1.0 / h)).astype(np.int64), ny - 1)
-        c = ix * ny + iy
-        items = np.argsort(c)  # (the walk sorts the disks a table keeps: any order in a cell)
-        start = np.concatenate([[0], np.cumsum(np.bincount(c, minlength=nx * ny))])
-        cells = prob._disk_cells = (np.array([x0, y0, h, nx, ny], dtype=float), start, items)
-    return cells
 
 
 def candidate_pairs(prob, T, centers, radii, own, disks=None):

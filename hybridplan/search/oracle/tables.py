@@ -14,8 +14,9 @@ import math
 
 import numpy as np
 
-from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit, stable_order
+from .geometry import _KEY, _bitangent_angles, _point_tangents, _unit, pair_angles, stable_order
 from . import reach
+from .disk_grid import nearest_circles
 from .reach import _trees, candidate_pairs, reach_table, reach_tables, rows_reachable, rows_reachable_of
 
 _GOAL = -2
@@ -57,22 +58,28 @@ class _Table:
 def _prefilter(prob, rows, reachable):
     """Keep the rows (dict of arrays) no longer than their reach (:mod:`.reach`) and not blocked
     near one of their ends (one vectorised test): the others are blocked."""
-    keep = reachable
-    ii = np.nonzero(keep)[0]
-    keep[ii] = prob.segments_free_batch(rows["A"][ii], rows["B"][ii], ends_only=True)
+    keep = _screen(prob, rows, reachable)
     return rows if keep.all() else {k: v[keep] for k, v in rows.items()}
+
+
+def _screen(prob, rows, reachable):
+    """:func:`_prefilter`'s mask of the rows it keeps (``reachable``, updated)."""
+    ii = np.nonzero(reachable)[0]
+    reachable[ii] = prob.segments_free_batch(rows["A"][ii], rows["B"][ii], ends_only=True)
+    return reachable
 
 
 def _near_test(prob, rows, Cd, near):
     """Collision-test the rows (dict of arrays) whose possible blockers are all among the
-    :data:`NEAR_TEST` circles nearest to their table's disk, and drop the blocked ones.
+    :data:`NEAR_TEST` circles nearest to their table's disk: the mask of the rows kept (the
+    blocked ones are dropped).
 
     Every point of a row is within ``rho = max(|A - C|, |B - C|)`` of the disk's centre ``C``, so a
     circle that blocks it has its centre within ``rho + Rmax`` of ``C``; when fewer than all the
     nearest circles are that close, they include every such circle. Each row is tested against
     those, with the arithmetic of :meth:`.problem._Problem.segments_free_batch` (which tests a
     superset of the same blockers): the same answer. The other rows are screened near their ends
-    (:func:`_prefilter`) and left to the search's lazy test (or, without polygons and when they
+    (:func:`_screen`) and left to the search's lazy test (or, without polygons and when they
     are few, see :data:`COMPLETE`, tested now). ``near``: ``(dist, idx)`` of those circles,
     nearest first. Adds ``status``: 1 for the rows proved free (with no polygon to test), -1 for
     the rows still to be tested.
@@ -81,7 +88,7 @@ def _near_test(prob, rows, Cd, near):
     status = np.full(n, -1, dtype=np.int8)
     if prob.ncirc == 0 or n == 0 or (NEAR_ONLY_WITH_REACH and not reach_active(prob)):
         rows["status"] = status
-        return _prefilter(prob, rows, np.ones(n, dtype=bool))
+        return _screen(prob, rows, np.ones(n, dtype=bool))
     dist, idx = near  # the circles nearest to each table's disk, nearest first
     a, A, B = rows["a"], rows["A"], rows["B"]
     rmax, pad = float(prob.R[: prob.ncirc].max()), 1e-9 * prob.scale
@@ -110,7 +117,7 @@ def _near_test(prob, rows, Cd, near):
     if not prob.polys:
         status[covered] = 1
     rows["status"] = status
-    return {k: v[keep] for k, v in rows.items()}
+    return keep
 
 
 def _near_blocked(prob, a, A, B, Cd, dist, idx, rmax, pad):
@@ -156,39 +163,38 @@ def _finish(t, G, n):
 SHARED_ROWS = 1 << 20
 
 
-def _bitangent_rows(prob, disks, Cd, Rd, T):
+def _bitangent_rows(prob, disks, Cd, Rd, T, runs=None):
     """The bitangent rows of the tables of ``disks``: ``(lo, hi, typ, i_lo, other, th_i, th_o, a)``
     of the bitangents to the candidate disks (all others without reach tables ``T``) whose two
     tangent points are free (and, with ``T``, within reach); ``a`` is the row's table (its index in
     ``disks``), and the rows of each table come in the same order whatever the other disks. With
-    ``T`` the rows' tangent points on this disk and on the other one follow, as two more arrays."""
+    ``T`` the rows' tangent points on this disk and on the other one follow, as two more arrays.
+    ``runs``: the blocked runs of ``disks`` (:meth:`.problem._Problem.runs_of`), if known."""
     C, R, m = prob.C, prob.R, prob.m
     if T is not None:
         a, J = candidate_pairs(prob, T, Cd, Rd, disks)
     else:  # no bounds: every other disk
         a, J = np.nonzero(disks[:, None] != np.arange(m)[None])
     own = disks[a]
-    lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, np.minimum(own, J), np.maximum(own, J), tag=a)
-    own = disks[a]
-    i_lo = lo == own
-    other = np.where(i_lo, hi, lo)
-    th_i = np.where(i_lo, tlo, thi)
-    th_o = np.where(i_lo, thi, tlo)
+    I, J = np.minimum(own, J), np.maximum(own, J)
     # row filters, cheapest first: this disk's end free, the segment within its reach (screened
     # before its points are computed), then the far end free (which builds the far disks' blocked
     # runs: only those of reachable rows)
-    ok = prob.ends_valid_on(disks, a, th_i)
-    if T is None:
-        ok[ok] = prob.ends_valid(other[ok], th_o[ok])
-        return lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok]
-    sel = np.flatnonzero(ok)
-    if reach.use_compiled(prob):
-        # the rows surely longer than their reach dropped before their points are computed
-        from .compiled import rows_maybe_within_reach
-
-        maybe = np.empty(len(sel), dtype=bool)
-        rows_maybe_within_reach(T, sel, a, disks, i_lo, other, typ, th_i, C, R, reach.margin(prob), maybe)
-        sel = sel[maybe]
+    if T is not None and reach.use_compiled(prob):
+        lo, hi, typ, i_lo, other, th_i, th_o, a = _screened_rows(prob, T, disks, I, J, a, runs)
+        sel = np.arange(len(lo))
+    else:
+        lo, hi, typ, tlo, thi, a = _bitangent_angles(C, R, I, J, tag=a)
+        own = disks[a]
+        i_lo = lo == own
+        other = np.where(i_lo, hi, lo)
+        th_i = np.where(i_lo, tlo, thi)
+        th_o = np.where(i_lo, thi, tlo)
+        ok = prob.ends_valid_on(disks, a, th_i)
+        if T is None:
+            ok[ok] = prob.ends_valid(other[ok], th_o[ok])
+            return lo[ok], hi[ok], typ[ok], i_lo[ok], other[ok], th_i[ok], th_o[ok], a[ok]
+        sel = np.flatnonzero(ok)
     ao, oo = a[sel], other[sel]
     dep = Cd[ao] + Rd[ao][:, None] * _unit(th_i[sel])
     arr = C[oo] + R[oo][:, None] * _unit(th_o[sel])
@@ -197,6 +203,26 @@ def _bitangent_rows(prob, disks, Cd, Rd, T):
     sel = sel[ok]
     return lo[sel], hi[sel], typ[sel], i_lo[sel], other[sel], th_i[sel], th_o[sel], a[sel], dep[ok], arr[ok]
 
+
+
+def _screened_rows(prob, T, disks, I, J, tag, runs=None):
+    """The bitangent rows of the pairs ``(I, J)`` of tables ``tag`` (of ``disks``) whose own end is
+    free and which the reach screen keeps (:func:`.compiled_rows.screened_bitangents`: the rows
+    those tests keep of :func:`.geometry._bitangent_angles`', in its order), as the columns ``(lo, hi,
+    typ, i_lo, other, th_i, th_o, a)``. ``runs``: :meth:`.problem._Problem.runs_of` of ``disks``, if known."""
+    from .compiled_rows import screened_bitangents
+
+    prob.arcs.ensure(disks)
+    base = prob.arcs.slot[disks] * _KEY
+    starts, ends = prob.runs_of(base) if runs is None else runs
+    n = 4 * len(I)
+    lo, hi, typ, other, a = (np.empty(n, dtype=np.int64) for _ in range(5))
+    i_lo = np.empty(n, dtype=bool)
+    th_i, th_o = np.empty(n), np.empty(n)
+    k = screened_bitangents(I, J, tag, *pair_angles(prob.C, prob.R, I, J), disks, base, starts, ends,
+                            prob.is_point, prob.point_ok, T, prob.C, prob.R, reach.margin(prob),
+                            lo, hi, typ, i_lo, other, th_i, th_o, a)
+    return lo[:k], hi[:k], typ[:k], i_lo[:k], other[:k], th_i[:k], th_o[:k], a[:k]
 
 def build_tables(lz, disks):
     """Build the tables of ``disks`` (distinct, none built yet) into ``lz.tables``, all at once."""
@@ -214,10 +240,16 @@ def build_tables(lz, disks):
         # one query for the near test and every round of the reach bounds (most tables of a batch
         # take the last one)
         k = min(NEAR_TEST, prob.ncirc)
-        dist, nearest = _trees(prob)[0].query(Cd, k=min(max(k, reach.NEAR[-1]) if active else k, prob.ncirc))
-        dist, nearest = np.asarray(dist).reshape(nd, -1), np.asarray(nearest).reshape(nd, -1)
+        kk = min(max(k, reach.NEAR[-1]) if active else k, prob.ncirc)
+        if reach.use_compiled(prob):
+            dist, nearest = nearest_circles(prob, Cd, kk, k)
+        else:
+            dist, nearest = _trees(prob)[0].query(Cd, k=kk)
+            dist, nearest = np.asarray(dist).reshape(nd, -1), np.asarray(nearest).reshape(nd, -1)
         near = (np.ascontiguousarray(dist[:, :k]), np.ascontiguousarray(nearest[:, :k]))
-    T = reach_tables(prob, Cd, Rd, disks, nearest) if active else None
+    # the blocked runs of the batch's disks, looked up by the reach tables and the end test
+    runs = prob.runs_of(prob.arcs.slot[disks] * _KEY) if active and reach.use_compiled(prob) else None
+    T = reach_tables(prob, Cd, Rd, disks, nearest, runs) if active else None
     if prob.ncirc == 0:
         # without circles (no reach bounds, no near test) a disk's bitangent rows depend on the
         # world alone: they are kept on the problem, which later queries on it share
@@ -241,7 +273,7 @@ def build_tables(lz, disks):
     elif T is None:
         lo, hi, typ, i_lo, other, th_i, th_o, a = _bitangent_rows(prob, disks, Cd, Rd, T)
     else:  # (the reach test computed the tangent points already, as below)
-        lo, hi, typ, i_lo, other, th_i, th_o, a, dep, arr = _bitangent_rows(prob, disks, Cd, Rd, T)
+        lo, hi, typ, i_lo, other, th_i, th_o, a, dep, arr = _bitangent_rows(prob, disks, Cd, Rd, T, runs)
     own = disks[a]
     if T is None:
         # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
@@ -280,11 +312,11 @@ def build_tables(lz, disks):
         "B": np.concatenate([B, gq]),
         "a": np.concatenate([a, ga]),
     }
-    rows = _near_test(prob, rows, Cd, near)
-    # per table: its bitangents, then its goal tangents (stable)
+    # the rows kept, per table: its bitangents, then its goal tangents (stable)
+    kept = np.flatnonzero(_near_test(prob, rows, Cd, near))
     if nd > 1:
-        order = stable_order(rows["a"], nd)
-        rows = {k: v[order] for k, v in rows.items()}
+        kept = kept[stable_order(rows["a"][kept], nd)]
+    rows = {k: v[kept] for k, v in rows.items()}
     cut = np.searchsorted(rows["a"], np.arange(nd + 1))
     base = prob.arcs.slot[disks] * _KEY
     keys = base[rows["a"]] + rows["theta"]
@@ -315,6 +347,7 @@ def build_tables(lz, disks):
     return {"cut": cut, "beg": beg, "end": end, "pos": pos, "theta": rows["theta"], "length": rows["length"],
             "h": h, "tgt_theta": rows["tgt_theta"], "left": left, "right": right,
             "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
+
 
 
 def _goal_keys(lz, gd):

@@ -1,0 +1,93 @@
+"""The first row filters of a batch of the lazy oracle's tables as one compiled loop (Numba).
+
+:func:`screened_bitangents` turns a batch's candidate pairs (:func:`.reach.candidate_pairs`) into
+the bitangent rows that pass the two tests that need no tangent point: the row's end on its own
+disk is free (:meth:`.problem._Problem.ends_valid_on`) and the screen by reach
+(:func:`.compiled.maybe_within`). It replaces :func:`.geometry._bitangent_angles`' four flat
+arrays of every pair's bitangents, the per-row selections and both tests' passes (a dozen NumPy
+calls on arrays four times the pairs' length, most of whose rows both tests drop) with one loop
+over the pairs that writes only the surviving rows.
+
+The angles are those of :func:`.geometry._bitangent_angles` bit for bit: the per-pair ``arctan2``
+and ``arccos`` stay NumPy's (:func:`.geometry.pair_angles`); the loop only adds, subtracts and
+wraps them as that function does, and the rows come in its order (by type, then as the pairs).
+The end test counts the batch's runs below and at the key as ``np.searchsorted`` does.
+``tests/test_oracle_passes.py`` compares the rows with the NumPy functions'.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .compiled import count_at_most, count_below, maybe_within
+from .geometry import _TWO_PI
+
+__all__ = ["screened_bitangents"]
+
+
+@njit(cache=True, nogil=True)
+def _wrap(x):
+    """:func:`.geometry._wrap_angle` of one angle in ``[-2 pi, 4 pi)``."""
+    if x < 0.0:
+        return x + _TWO_PI
+    if x >= _TWO_PI:
+        return x - _TWO_PI
+    return x + 0.0
+
+
+@njit(cache=True, nogil=True)
+def screened_bitangents(I, J, tag, phi, bo, bi, outer_ok, both_pt, inner, disks, base, starts, ends, is_point,
+                        point_ok, T, C, R, m, lo, hi, typ, i_lo, other, th_i, th_o, a):
+    """The bitangent rows of the pairs ``(I, J)`` (``I < J``; pair ``p`` from table ``tag[p]``, the
+    table of disk ``disks[tag[p]]``, which is ``I[p]`` or ``J[p]``) whose own end is free and which
+    the screen by reach keeps, written to the first entries of the output arrays (each at least
+    four per pair long); returns their number.
+
+    ``phi, bo, bi, outer_ok, both_pt, inner``: :func:`.geometry.pair_angles` of the pairs. The
+    outputs are :func:`.tables._bitangent_rows`' columns: the pair's disks ``lo, hi``, the type, whether
+    the own disk is ``lo``, the other disk, the angles on the own and the other disk, the table.
+    The own end's key ``base[table] + angle`` is free when no more of the batch's run starts
+    (``starts``, sorted) than run ends (``ends``) lie at or below it; a point-disk's end by
+    ``point_ok``. ``T, C, R, m``: the batch's reach tables, the disks and the margin of the screen."""
+    n = len(I)
+    c = 0
+    for t in range(4):
+        for p in range(n):
+            if t == 0:
+                ok = outer_ok[p]
+            elif t == 1:
+                ok = outer_ok[p] and not both_pt[p]
+            else:
+                ok = inner[p]
+            if not ok:
+                continue
+            if t == 0:
+                x = phi[p] + bo[p]
+            elif t == 1:
+                x = phi[p] - bo[p]
+            elif t == 2:
+                x = phi[p] + bi[p]
+            else:
+                x = phi[p] - bi[p]
+            t_lo = _wrap(x)
+            t_hi = t_lo if t < 2 else _wrap(x + math.pi)
+            q = tag[p]
+            own = disks[q]
+            mine = I[p] == own
+            oth = J[p] if mine else I[p]
+            ti = t_lo if mine else t_hi
+            if is_point[own]:
+                if not point_ok[own]:
+                    continue
+            else:
+                key = base[q] + ti
+                if count_below(starts, key) > count_at_most(ends, key):
+                    continue
+            if not maybe_within(T, q, own, oth, t, mine, ti, C, R, m):
+                continue
+            lo[c], hi[c], typ[c], i_lo[c], other[c], a[c] = I[p], J[p], t, mine, oth, q
+            th_i[c], th_o[c] = ti, t_hi if mine else t_lo
+            c += 1
+    return c
