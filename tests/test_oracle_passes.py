@@ -276,6 +276,28 @@ def test_compiled_run_counts_are_searchsorted():
         assert [count_at_most(a, k) for k in keys] == np.searchsorted(a, keys, side="right").tolist()
 
 
+@pytest.mark.parametrize("k", range(3))
+def test_compiled_runs_of_a_batch_are_the_numpy_ones(k, monkeypatch):
+    """:meth:`runs_of` as one compiled loop gives the NumPy pass's runs, in the same order, or all
+    runs where the batch's are a large share: batches of 1 to 400 disks, repeats, point-disks."""
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = [random_scenario(1000, seed=1, clearance=0.3), mixed_world(2), random_scenario(300, seed=4)][k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    prob.arcs.build_all()
+    rng = np.random.default_rng(k)
+    every = 0
+    for size in (1, 2, 7, 24, 60, 400, 24):
+        disks = rng.choice(prob.m, min(size, prob.m), replace=size != 24)
+        base = prob.arcs.slot[disks] * geometry._KEY
+        got = prob.runs_of(base)
+        monkeypatch.setattr(reach, "COMPILED", False)
+        want = prob.runs_of(base)
+        monkeypatch.setattr(reach, "COMPILED", True)
+        assert all(x.tobytes() == y.tobytes() for x, y in zip(got, want))
+        every += got[0] is prob.run_start
+    assert 0 < every < 7
+
+
 def _circle_lattice(n):
     """``n`` by ``n`` equal circles at integer coordinates: many neighbours at exactly equal distances."""
     from hybridplan.scenario import Scenario

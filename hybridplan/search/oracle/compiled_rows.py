@@ -1,4 +1,4 @@
-"""The first row filters of a batch of the lazy oracle's tables as one compiled loop (Numba).
+"""The first row filters of a batch of the lazy oracle's tables as one compiled loop (Numba), and its runs.
 
 :func:`screened_bitangents` turns a batch's candidate pairs (:func:`.reach.candidate_pairs`) into
 the bitangent rows that pass the two tests that need no tangent point: the row's end on its own
@@ -11,20 +11,22 @@ over the pairs that writes only the surviving rows.
 The angles are those of :func:`.geometry._bitangent_angles` bit for bit: the per-pair ``arctan2``
 and ``arccos`` stay NumPy's (:func:`.geometry.pair_angles`); the loop only adds, subtracts and
 wraps them as that function does, and the rows come in its order (by type, then as the pairs).
-The end test counts the batch's runs below and at the key as ``np.searchsorted`` does.
-``tests/test_oracle_passes.py`` compares the rows with the NumPy functions'.
+The end test counts the batch's runs below and at the key as ``np.searchsorted`` does, among the
+runs of the batch's disks (:func:`runs_subset`, :meth:`.problem._Problem.runs_of` as one loop).
+``tests/test_oracle_passes.py`` compares both with the NumPy functions'.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .compiled import count_at_most, count_below, maybe_within
 from .geometry import _TWO_PI
 
-__all__ = ["screened_bitangents"]
+__all__ = ["screened_bitangents", "runs_subset"]
 
 
 @njit(cache=True, nogil=True)
@@ -91,3 +93,28 @@ def screened_bitangents(I, J, tag, phi, bo, bi, outer_ok, both_pt, inner, disks,
             th_i[c], th_o[c] = ti, t_hi if mine else t_lo
             c += 1
     return c
+
+
+@njit(cache=True, nogil=True)
+def runs_subset(run_start, run_end, base):
+    """:meth:`.problem._Problem.runs_of`: the runs (sorted keys ``run_start``, ``run_end``) of the
+    built disks with key bases ``base``, as ``(starts, ends, every)``; ``every`` (and no arrays)
+    when those are at least a quarter of all runs, which are then looked up instead."""
+    nb = len(base)
+    lo = np.empty(nb, np.int64)
+    cnt = np.empty(nb, np.int64)
+    total = 0
+    for i in range(nb):
+        lo[i] = count_below(run_start, base[i] - 1.5)
+        cnt[i] = count_below(run_start, base[i] + 7.5) - lo[i]
+        total += cnt[i]
+    if 4 * total >= len(run_start):
+        return run_start[:0], run_end[:0], True
+    order = np.argsort(lo, kind="mergesort")
+    starts, ends = np.empty(total), np.empty(total)
+    c = 0
+    for i in order:
+        for q in range(lo[i], lo[i] + cnt[i]):
+            starts[c], ends[c] = run_start[q], run_end[q]
+            c += 1
+    return starts, ends, False

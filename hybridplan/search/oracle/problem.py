@@ -198,6 +198,11 @@ class _Problem:
         key; all runs when those are a large share of them). A key of one of these disks falls on
         the same run of its disk among them as among all runs, and a lookup that finds no run of
         its disk at or before it finds none or another disk's, which ends below its disk's keys."""
+        if reach.use_compiled(self):
+            from .compiled_rows import runs_subset
+
+            starts, ends, every = runs_subset(self.run_start, self.run_end, np.asarray(base, dtype=float))
+            return (self.run_start, self.run_end) if every else (starts, ends)
         lo = np.searchsorted(self.run_start, base - 1.5, side="left")
         n = np.searchsorted(self.run_start, base + 7.5, side="left") - lo
         if 4 * int(n.sum()) >= len(self.run_start):
