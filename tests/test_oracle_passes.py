@@ -298,6 +298,36 @@ def test_compiled_runs_of_a_batch_are_the_numpy_ones(k, monkeypatch):
     assert 0 < every < 7
 
 
+@pytest.mark.parametrize("k", range(3))
+def test_compiled_angle_test_is_the_numpy_one(k, monkeypatch):
+    """The end-point test among each disk's own runs gives the NumPy test's answers among all runs:
+    random angles and the runs' own ends (free: the runs are open), on disks built in several
+    batches (so slots of later batches follow those of earlier ones)."""
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = [random_scenario(1000, seed=1, clearance=0.3), mixed_world(2), random_scenario(300, seed=4)][k]
+    prob, S, G = problem.prepare(sc, 1e-10)
+    rng = np.random.default_rng(k)
+    pos = np.nonzero(~prob.is_point)[0]
+    for part in np.array_split(rng.permutation(pos), 5)[:4]:
+        prob.ensure_arcs(part)
+    built = pos[prob.arcs.built[pos]]
+    disks = rng.choice(built, 3000)
+    theta = rng.uniform(0.0, 2 * math.pi, 3000)
+    # the runs' ends of some disks, exactly
+    ends = np.concatenate([prob.run_start, prob.run_end])
+    slot_of = np.full(prob.arcs.n_slots, -1)
+    slot_of[prob.arcs.slot[built]] = built
+    on = ends[(ends >= -0.5) & (np.floor((ends + 1.5) / geometry._KEY) >= 0)][:500]
+    s = np.floor((on + 1.5) / geometry._KEY).astype(np.int64)
+    keep = (s < len(slot_of)) & (on - s * geometry._KEY >= 0.0) & (on - s * geometry._KEY < 2 * math.pi)
+    disks = np.concatenate([disks, slot_of[s[keep]]])
+    theta = np.concatenate([theta, on[keep] - s[keep] * geometry._KEY])
+    got = prob.angle_valid(disks, theta)
+    monkeypatch.setattr(reach, "COMPILED", False)
+    want = prob.angle_valid(disks, theta)
+    assert np.array_equal(got, want) and keep.sum() > 50 and 0 < want.sum() < len(want)
+
+
 def _circle_lattice(n):
     """``n`` by ``n`` equal circles at integer coordinates: many neighbours at exactly equal distances."""
     from hybridplan.scenario import Scenario

@@ -45,6 +45,8 @@ class ArcRuns:
         self.n_slots = 0
         self.run_start = np.zeros(0)
         self.run_end = np.zeros(0)
+        # the runs of slot s are run_start[first[s]:first[s + 1]] (the slots' keys are increasing)
+        self.first = np.zeros(1, dtype=np.int64)
         self._pos = np.nonzero(~prob.is_point)[0]
         self._tree = None  # k-d tree of the positive-radius disks, built when first needed
         self._poly = None  # the polygons' edge data, built when first needed
@@ -124,6 +126,8 @@ class ArcRuns:
         self.n_slots += len(disks)
         s, en, covered = self._runs(disks, slots)
         self.covered[disks] = covered
+        self.first = np.concatenate([self.first[:-1], len(self.run_start) + np.searchsorted(s, slots * _KEY - 1.5),
+                                     [len(self.run_start) + len(s)]])
         self.run_start = np.concatenate([self.run_start, s])
         self.run_end = np.concatenate([self.run_end, en])
         prob.run_start, prob.run_end = self.run_start, self.run_end

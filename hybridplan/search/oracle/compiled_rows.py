@@ -12,7 +12,8 @@ The angles are those of :func:`.geometry._bitangent_angles` bit for bit: the per
 and ``arccos`` stay NumPy's (:func:`.geometry.pair_angles`); the loop only adds, subtracts and
 wraps them as that function does, and the rows come in its order (by type, then as the pairs).
 The end test counts the batch's runs below and at the key as ``np.searchsorted`` does, among the
-runs of the batch's disks (:func:`runs_subset`, :meth:`.problem._Problem.runs_of` as one loop).
+runs of the batch's disks (:func:`runs_subset`, :meth:`.problem._Problem.runs_of` as one loop);
+:func:`angles_free` tests points on any built disks among that disk's runs alone.
 ``tests/test_oracle_passes.py`` compares both with the NumPy functions'.
 """
 
@@ -24,9 +25,9 @@ import numpy as np
 from numba import njit
 
 from .compiled import count_at_most, count_below, maybe_within
-from .geometry import _TWO_PI
+from .geometry import _KEY, _TWO_PI
 
-__all__ = ["screened_bitangents", "runs_subset"]
+__all__ = ["screened_bitangents", "runs_subset", "angles_free"]
 
 
 @njit(cache=True, nogil=True)
@@ -118,3 +119,16 @@ def runs_subset(run_start, run_end, base):
             starts[c], ends[c] = run_start[q], run_end[q]
             c += 1
     return starts, ends, False
+
+
+@njit(cache=True, nogil=True)
+def angles_free(run_start, run_end, first, slot, disk, theta, out):
+    """:meth:`.problem._Problem.angle_valid` in place: ``out[r]`` when the point at angle ``theta[r]``
+    on disk ``disk[r]`` (built, positive radius) is on none of its blocked runs. Looked up among
+    the disk's own runs (``first``: where each slot's begin), whose counts below and at the key
+    differ from those among all runs by the same number: the runs of the slots before it."""
+    for r in range(len(disk)):
+        s = slot[disk[r]]
+        lo, hi = first[s], first[s + 1]
+        key = s * _KEY + theta[r]
+        out[r] = count_below(run_start[lo:hi], key) <= count_at_most(run_end[lo:hi], key)

@@ -159,6 +159,12 @@ class _Problem:
     def angle_valid(self, disk, theta):
         """Whether points at angle ``theta`` (in [0, 2 pi)) on positive-radius disks are free."""
         self.arcs.ensure(disk)
+        if reach.use_compiled(self):
+            from .compiled_rows import angles_free
+
+            out = np.empty(len(disk), dtype=bool)
+            angles_free(self.run_start, self.run_end, self.arcs.first, self.arcs.slot, disk, theta, out)
+            return out
         key = self.arcs.slot[disk] * _KEY + theta
         ns = np.searchsorted(self.run_start, key, side="left")
         ne = np.searchsorted(self.run_end, key, side="right")
