@@ -964,6 +964,45 @@ def test_compiled_oracle_finds_the_numpy_path(k, monkeypatch):
     assert ref[0] == "solved" and len(ref[2]) > 3  # a real detour, not a straight line
 
 
+@pytest.mark.parametrize("k", range(5))
+def test_compiled_tables_are_the_numpy_tables(k, monkeypatch):
+    """A batch's tables built by the compiled passes (the row filters, the reach rounds, the nearest
+    circles, the assembly) are the NumPy passes' column by column, bit for bit: batches of one disk
+    and of many, circles with and without clearance and polygons (reach bounds forced)."""
+    from hybridplan.search.oracle import lazy, problem, reach, tables
+
+    monkeypatch.setattr(reach, "MIN_DISKS", 0)
+    sc = list(_reach_worlds())[k]
+    rng = np.random.default_rng(k)
+    prob0, _, _ = problem.prepare(sc, 1e-10)
+    batches = [rng.choice(prob0.m, size, replace=False) for size in (1, 24, 7)]
+
+    def build():
+        prob, S, G = problem.prepare(sc, 1e-10)
+        lz = lazy._Lazy(prob, S, G)
+        out = []
+        for disks in batches:
+            cols = tables.build_tables(lz, [int(d) for d in disks if int(d) not in lz.tables])
+            out.append(cols)
+            out.append({name: [getattr(lz.tables[int(d)], name) for d in disks] for name in tables._ROWS})
+        return out
+
+    fast, ref = _both_ways(monkeypatch, build)
+    n_rows = 0
+    for got, want in zip(fast, ref):
+        assert got.keys() == want.keys()
+        for name in want:
+            x, y = got[name], want[name]
+            if isinstance(y, list) and y and isinstance(y[0], np.ndarray):
+                assert all(u.dtype == v.dtype and u.tobytes() == v.tobytes() for u, v in zip(x, y)), name
+            elif isinstance(y, np.ndarray):
+                assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+                n_rows += len(y) if name == "theta" else 0
+            else:
+                assert x == y, name
+    assert n_rows > 100
+
+
 @pytest.mark.parametrize("k", range(3))
 def test_compiled_segment_test_is_the_numpy_test(k, monkeypatch):
     """The compiled segment test (every sub-segment, the end ones only, the inner ones only)

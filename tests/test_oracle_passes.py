@@ -328,6 +328,37 @@ def test_compiled_angle_test_is_the_numpy_one(k, monkeypatch):
     assert np.array_equal(got, want) and keep.sum() > 50 and 0 < want.sum() < len(want)
 
 
+def test_assembled_rows_count_runs_as_searchsorted():
+    """The compiled assembly's ``left`` / ``right`` of a row (the runs starting below / at most at its
+    key) and a table's ``beg`` / ``end`` are ``np.searchsorted``'s among all runs, also for keys
+    exactly at a run's start and for a point-disk's table (slot -1); three slots of runs."""
+    from hybridplan.search.oracle.compiled_rows import assemble_rows
+
+    K = geometry._KEY
+    run_start = np.array([0.5, 2.0, 2.0, K + 1.0, 2 * K - 1.0, 2 * K + 3.0])
+    first = np.array([0, 3, 4, 6])
+    slot = np.array([1, 0, 2, -1])  # the tables' slots
+    theta = np.array([1.0, 0.5, 2.0, 3.0, 0.0, 1.0, 3.0, 6.0, 0.25])
+    a = np.array([0, 1, 1, 1, 1, 0, 2, 2, 3])
+    n = len(a)
+    i64, f = np.zeros(n, dtype=np.int64), np.zeros(n)
+    pts = np.zeros((n, 2))
+    out_f, out_p, out_i = np.empty((4, n)), np.empty((4, n, 2)), np.empty((8, n), dtype=np.int64)
+    cut, beg, end = np.empty(5, dtype=np.int64), np.empty(4, dtype=np.int64), np.empty(4, dtype=np.int64)
+    k = assemble_rows(4, np.ones(n, dtype=bool), np.ones(n, dtype=np.int8), a, i64, i64, i64, np.ones(n, dtype=bool),
+                      i64, theta, f, pts, pts, i64[:0], f[:0], pts[:0], i64[:0], np.zeros(2), 3,
+                      np.zeros(4, dtype=bool), slot, first, run_start, -2, out_f, out_p, out_i, cut, beg, end)
+    order = np.argsort(a, kind="stable")
+    keys = np.where(slot[a] >= 0, slot[a] * K + theta, -K + theta)[order]
+    assert k == n and np.array_equal(out_f[0], theta[order]) and cut.tolist() == [0, 2, 6, 8, 9]
+    assert np.array_equal(out_i[6], np.searchsorted(run_start, keys, side="left"))
+    assert np.array_equal(out_i[7], np.searchsorted(run_start, keys, side="right"))
+    bases = np.where(slot >= 0, slot * K, -K)
+    assert np.array_equal(beg, np.searchsorted(run_start, bases - 1.5, side="left"))
+    assert np.array_equal(end, np.searchsorted(run_start, bases + 7.5, side="left"))
+    assert np.any(out_i[6] != out_i[7])
+
+
 def _circle_lattice(n):
     """``n`` by ``n`` equal circles at integer coordinates: many neighbours at exactly equal distances."""
     from hybridplan.scenario import Scenario

@@ -1,4 +1,4 @@
-"""The first row filters of a batch of the lazy oracle's tables as one compiled loop (Numba), and its runs.
+"""A batch of the lazy oracle's tables as compiled loops (Numba): its first row filters, runs and assembly.
 
 :func:`screened_bitangents` turns a batch's candidate pairs (:func:`.reach.candidate_pairs`) into
 the bitangent rows that pass the two tests that need no tangent point: the row's end on its own
@@ -14,6 +14,10 @@ wraps them as that function does, and the rows come in its order (by type, then 
 The end test counts the batch's runs below and at the key as ``np.searchsorted`` does, among the
 runs of the batch's disks (:func:`runs_subset`, :meth:`.problem._Problem.runs_of` as one loop);
 :func:`angles_free` tests points on any built disks among that disk's runs alone.
+
+:func:`assemble_rows` writes every column of a batch's kept rows (after the near test), each
+table's rows together, in one pass: the NumPy assembly's dozen concatenations, its stable sort by
+table and gathers, and its run lookups over all runs.
 ``tests/test_oracle_passes.py`` compares both with the NumPy functions'.
 """
 
@@ -27,7 +31,7 @@ from numba import njit
 from .compiled import count_at_most, count_below, maybe_within
 from .geometry import _KEY, _TWO_PI
 
-__all__ = ["screened_bitangents", "runs_subset", "angles_free"]
+__all__ = ["screened_bitangents", "runs_subset", "angles_free", "assemble_rows"]
 
 
 @njit(cache=True, nogil=True)
@@ -132,3 +136,79 @@ def angles_free(run_start, run_end, first, slot, disk, theta, out):
         lo, hi = first[s], first[s + 1]
         key = s * _KEY + theta[r]
         out[r] = count_below(run_start[lo:hi], key) <= count_at_most(run_end[lo:hi], key)
+
+
+@njit(cache=True, nogil=True)
+def assemble_rows(nd, keep, status, a, lo, hi, typ, i_lo, other, th_i, th_o, dep, arr, ga, gt, gq, gk, G, m,
+                  is_point, slot, first, run_start, goal, out_f, out_p, out_i, cut, beg, end):
+    """:func:`.tables.build_tables`' columns of a batch's kept rows (``keep``, over the bitangent rows
+    and then the goal's tangents), in place, each table's rows together in their order (its
+    bitangents, then its goal tangents), and the tables' slices ``cut`` and first and last runs
+    ``beg``, ``end`` (``slot``: the tables' slots); returns the number of rows.
+
+    ``out_f`` (4, rows): theta, length, tgt_theta, h; ``out_p`` (4, rows, 2): dep, arr, A, B;
+    ``out_i`` (8, rows): tgt, tgt_disk, seg, own, a, status, left, right. The NumPy assembly's
+    arithmetic (lengths and ``h`` as ``np.linalg.norm``'s two squares, node keys as
+    :meth:`.lazy._Lazy.node_key`); a row's ``left`` / ``right`` (the runs starting below / at most at
+    its key among all runs) and a table's ``beg`` / ``end`` are counted among its disk's own runs
+    (``first``), which differ by the runs of the slots before it: the same numbers."""
+    nb = len(a)
+    counts = np.zeros(nd + 1, np.int64)
+    for r in range(nb + len(ga)):
+        if keep[r]:
+            counts[(a[r] if r < nb else ga[r - nb]) + 1] += 1
+    for t in range(nd):
+        counts[t + 1] += counts[t]
+        sl = slot[t]
+        beg[t] = 0 if sl < 0 else first[sl]
+        end[t] = 0 if sl < 0 else first[sl + 1]
+    cut[:] = counts
+    at = counts[:nd].copy()
+    for r in range(nb + len(ga)):
+        if not keep[r]:
+            continue
+        if r < nb:
+            t = a[r]
+            w = at[t]
+            theta = th_i[r]
+            sg = (lo[r] * m + hi[r]) * 4 + typ[r]
+            j = other[r]
+            out_i[0, w] = -(10 + j) if is_point[j] else sg * 2 + (1 if i_lo[r] else 0)
+            out_i[1, w] = j
+            out_i[3, w] = sg * 2 + (0 if i_lo[r] else 1)
+            out_f[2, w] = th_o[r]
+            px, py, qx, qy = dep[r, 0], dep[r, 1], arr[r, 0], arr[r, 1]
+            ax, ay, bx, by = (px, py, qx, qy) if i_lo[r] else (qx, qy, px, py)
+        else:
+            e = r - nb
+            t = ga[e]
+            w = at[t]
+            theta = gt[e]
+            sg = gk[e]
+            out_i[0, w] = goal
+            out_i[1, w] = -1
+            out_i[3, w] = -1
+            out_f[2, w] = 0.0
+            px, py, qx, qy = gq[e, 0], gq[e, 1], G[0], G[1]
+            ax, ay, bx, by = qx, qy, px, py
+        at[t] += 1
+        dx, dy = bx - ax, by - ay
+        hx, hy = qx - G[0], qy - G[1]
+        out_f[0, w] = theta
+        out_f[1, w] = math.sqrt(dx * dx + dy * dy)
+        out_f[3, w] = math.sqrt(hx * hx + hy * hy)
+        out_p[0, w, 0], out_p[0, w, 1], out_p[1, w, 0], out_p[1, w, 1] = px, py, qx, qy
+        out_p[2, w, 0], out_p[2, w, 1], out_p[3, w, 0], out_p[3, w, 1] = ax, ay, bx, by
+        out_i[2, w] = sg
+        out_i[4, w] = t
+        out_i[5, w] = status[r]
+        sl = slot[t]
+        if sl < 0:
+            out_i[6, w] = 0
+            out_i[7, w] = 0
+        else:
+            key = sl * _KEY + theta
+            r0, r1 = first[sl], first[sl + 1]
+            out_i[6, w] = r0 + count_below(run_start[r0:r1], key)
+            out_i[7, w] = r0 + count_at_most(run_start[r0:r1], key)
+    return counts[nd]

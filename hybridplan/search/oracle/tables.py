@@ -279,7 +279,6 @@ def build_tables(lz, disks):
         # the points, as the full graph computes them: C[d] + R[d] * unit(theta)
         dep = C[own] + R[own][:, None] * _unit(th_i)
         arr = C[other] + R[other][:, None] * _unit(th_o)
-    seg = (lo * m + hi) * 4 + typ
     A = np.where(i_lo[:, None], dep, arr)
     B = np.where(i_lo[:, None], arr, dep)
     # the goal's tangents of the disks (segment from G to the tangent point, as in the full graph)
@@ -296,35 +295,44 @@ def build_tables(lz, disks):
         okg = rows_reachable_of(prob, T, ga, Cd[ga], gq, Gs)
         if not okg.all():
             gq, gd, gt, ga, gk, Gs = gq[okg], gd[okg], gt[okg], ga[okg], gk[okg], Gs[okg]
-    ng = len(gt)
-    rows = {
-        "theta": np.concatenate([th_i, gt]),
-        "length": np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - G, axis=1)]),
-        "tgt": np.concatenate([lz.node_key(seg, np.where(i_lo, 1, 0), other), np.full(ng, _GOAL)]),
-        "tgt_disk": np.concatenate([other, np.full(ng, -1)]),
-        "tgt_theta": np.concatenate([th_o, np.zeros(ng)]),
-        "dep": np.concatenate([dep, gq]),
-        "arr": np.concatenate([arr, Gs]),
-        "seg": np.concatenate([seg, gk]),
-        # the node at this disk's end (positive radius)
-        "own": np.concatenate([seg * 2 + np.where(i_lo, 0, 1), np.full(ng, -1)]),
-        "A": np.concatenate([A, Gs]),
-        "B": np.concatenate([B, gq]),
-        "a": np.concatenate([a, ga]),
-    }
-    # the rows kept, per table: its bitangents, then its goal tangents (stable)
-    kept = np.flatnonzero(_near_test(prob, rows, Cd, near))
-    if nd > 1:
-        kept = kept[stable_order(rows["a"][kept], nd)]
-    rows = {k: v[kept] for k, v in rows.items()}
-    cut = np.searchsorted(rows["a"], np.arange(nd + 1))
-    base = prob.arcs.slot[disks] * _KEY
-    keys = base[rows["a"]] + rows["theta"]
-    left = np.searchsorted(prob.run_start, keys, side="left")
-    right = np.searchsorted(prob.run_start, keys, side="right")
-    beg = np.searchsorted(prob.run_start, base - 1.5, side="left").tolist()
-    end = np.searchsorted(prob.run_start, base + 7.5, side="left").tolist()
-    h = np.linalg.norm(rows["arr"] - G, axis=1)
+    if active and reach.use_compiled(prob):
+        # the near test's rows, then every column of the kept ones in one compiled pass
+        tested = {"a": np.concatenate([a, ga]), "A": np.concatenate([A, Gs]), "B": np.concatenate([B, gq])}
+        keep = _near_test(prob, tested, Cd, near)
+        rows, cut, beg, end = _assembled(lz, disks, keep, tested["status"], (a, lo, hi, typ, i_lo, other, th_i, th_o,
+                                                                            dep, arr), (ga, gt, gq, gk))
+        left, right, h = rows["left"], rows["right"], rows["h"]
+    else:
+        seg = (lo * m + hi) * 4 + typ
+        ng = len(gt)
+        rows = {
+            "theta": np.concatenate([th_i, gt]),
+            "length": np.concatenate([np.linalg.norm(B - A, axis=1), np.linalg.norm(gq - G, axis=1)]),
+            "tgt": np.concatenate([lz.node_key(seg, np.where(i_lo, 1, 0), other), np.full(ng, _GOAL)]),
+            "tgt_disk": np.concatenate([other, np.full(ng, -1)]),
+            "tgt_theta": np.concatenate([th_o, np.zeros(ng)]),
+            "dep": np.concatenate([dep, gq]),
+            "arr": np.concatenate([arr, Gs]),
+            "seg": np.concatenate([seg, gk]),
+            # the node at this disk's end (positive radius)
+            "own": np.concatenate([seg * 2 + np.where(i_lo, 0, 1), np.full(ng, -1)]),
+            "A": np.concatenate([A, Gs]),
+            "B": np.concatenate([B, gq]),
+            "a": np.concatenate([a, ga]),
+        }
+        # the rows kept, per table: its bitangents, then its goal tangents (stable)
+        kept = np.flatnonzero(_near_test(prob, rows, Cd, near))
+        if nd > 1:
+            kept = kept[stable_order(rows["a"][kept], nd)]
+        rows = {k: v[kept] for k, v in rows.items()}
+        cut = np.searchsorted(rows["a"], np.arange(nd + 1))
+        base = prob.arcs.slot[disks] * _KEY
+        keys = base[rows["a"]] + rows["theta"]
+        left = np.searchsorted(prob.run_start, keys, side="left")
+        right = np.searchsorted(prob.run_start, keys, side="right")
+        beg = np.searchsorted(prob.run_start, base - 1.5, side="left").tolist()
+        end = np.searchsorted(prob.run_start, base + 7.5, side="left").tolist()
+        h = np.linalg.norm(rows["arr"] - G, axis=1)
     best = np.full(len(h), math.inf)
     pos = pos.tolist()
     index_rows = lz.index_rows
@@ -349,6 +357,25 @@ def build_tables(lz, disks):
             "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
 
 
+
+
+def _assembled(lz, disks, keep, status, bitangents, goal):
+    """The columns of the kept rows of a batch (:func:`.compiled_rows.assemble_rows`: those of the
+    NumPy assembly of :func:`build_tables`, each table's rows together): ``(rows, cut, beg, end)``,
+    ``rows`` with ``left``, ``right`` and ``h`` too."""
+    from .compiled_rows import assemble_rows
+
+    prob, nd = lz.prob, len(disks)
+    n = len(keep)
+    out_f, out_p, out_i = np.empty((4, n)), np.empty((4, n, 2)), np.empty((8, n), dtype=np.int64)
+    cut, beg, end = np.empty(nd + 1, dtype=np.int64), np.empty(nd, dtype=np.int64), np.empty(nd, dtype=np.int64)
+    k = assemble_rows(nd, keep, status, *bitangents, *goal, lz.G, lz.m, prob.is_point, prob.arcs.slot[disks],
+                      prob.arcs.first, prob.run_start, _GOAL, out_f, out_p, out_i, cut, beg, end)
+    rows = dict(zip(("theta", "length", "tgt_theta", "h"), out_f[:, :k]))
+    rows.update(zip(("dep", "arr", "A", "B"), out_p[:, :k]))
+    rows.update(zip(("tgt", "tgt_disk", "seg", "own", "a", "status", "left", "right"), out_i[:, :k]))
+    rows["status"] = rows["status"].astype(np.int8)
+    return rows, cut, beg.tolist(), end.tolist()
 
 def _goal_keys(lz, gd):
     """Segment keys ``kG + 2 disk + rank`` of the goal tangents of disks ``gd`` (in the order of
