@@ -204,7 +204,6 @@ def _bitangent_rows(prob, disks, Cd, Rd, T, runs=None):
     return lo[sel], hi[sel], typ[sel], i_lo[sel], other[sel], th_i[sel], th_o[sel], a[sel], dep[ok], arr[ok]
 
 
-
 def _screened_rows(prob, T, disks, I, J, tag, runs=None):
     """The bitangent rows of the pairs ``(I, J)`` of tables ``tag`` (of ``disks``) whose own end is
     free and which the reach screen keeps (:func:`.compiled_rows.screened_bitangents`: the rows
@@ -223,6 +222,7 @@ def _screened_rows(prob, T, disks, I, J, tag, runs=None):
                             prob.is_point, prob.point_ok, T, prob.C, prob.R, reach.margin(prob),
                             lo, hi, typ, i_lo, other, th_i, th_o, a)
     return lo[:k], hi[:k], typ[:k], i_lo[:k], other[:k], th_i[:k], th_o[:k], a[:k]
+
 
 def build_tables(lz, disks):
     """Build the tables of ``disks`` (distinct, none built yet) into ``lz.tables``, all at once."""
@@ -299,8 +299,8 @@ def build_tables(lz, disks):
         # the near test's rows, then every column of the kept ones in one compiled pass
         tested = {"a": np.concatenate([a, ga]), "A": np.concatenate([A, Gs]), "B": np.concatenate([B, gq])}
         keep = _near_test(prob, tested, Cd, near)
-        rows, cut, beg, end = _assembled(lz, disks, keep, tested["status"], (a, lo, hi, typ, i_lo, other, th_i, th_o,
-                                                                            dep, arr), (ga, gt, gq, gk))
+        bitangents = (a, lo, hi, typ, i_lo, other, th_i, th_o, dep, arr)
+        rows, cut, beg, end = _assembled(lz, disks, keep, tested["status"], bitangents, (ga, gt, gq, gk))
         left, right, h = rows["left"], rows["right"], rows["h"]
     else:
         seg = (lo * m + hi) * 4 + typ
@@ -357,8 +357,6 @@ def build_tables(lz, disks):
             "tgt": rows["tgt"], "tgt_disk": rows["tgt_disk"], "own": rows["own"], "status": rows["status"]}
 
 
-
-
 def _assembled(lz, disks, keep, status, bitangents, goal):
     """The columns of the kept rows of a batch (:func:`.compiled_rows.assemble_rows`: those of the
     NumPy assembly of :func:`build_tables`, each table's rows together): ``(rows, cut, beg, end)``,
@@ -376,6 +374,7 @@ def _assembled(lz, disks, keep, status, bitangents, goal):
     rows.update(zip(("tgt", "tgt_disk", "seg", "own", "a", "status", "left", "right"), out_i[:, :k]))
     rows["status"] = rows["status"].astype(np.int8)
     return rows, cut, beg.tolist(), end.tolist()
+
 
 def _goal_keys(lz, gd):
     """Segment keys ``kG + 2 disk + rank`` of the goal tangents of disks ``gd`` (in the order of
