@@ -192,6 +192,13 @@ def _table_rows(prob, disks):
     return T, a[ok], i_lo[ok], other[ok], typ[ok], th_i[ok], th_o[ok]
 
 
+#: the worlds of the screen's tests: circles with and without clearance, a crowded world, polygons
+#: with point-disks (clearance 0)
+_SCREEN_WORLDS = (lambda: random_scenario(1000, seed=1, clearance=0.3), lambda: random_scenario(400, seed=0),
+                  lambda: random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
+                  lambda: mixed_world(0), lambda: mixed_world(2))
+
+
 @pytest.mark.parametrize("k", range(5))
 def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
     """The screen before the tangent points are computed drops no row that the exact reach test
@@ -200,10 +207,7 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
     from hybridplan.search.oracle.compiled import rows_maybe_within_reach
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
-    sc = [random_scenario(1000, seed=1, clearance=0.3), random_scenario(400, seed=0),
-          random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
-          mixed_world(0), mixed_world(2)][k]
-    prob, S, G = problem.prepare(sc, 1e-10)
+    prob, S, G = problem.prepare(_SCREEN_WORLDS[k](), 1e-10)
     rng = np.random.default_rng(k)
     kept = dropped = exact_dropped = 0
     for _ in range(4):
@@ -234,10 +238,7 @@ def test_screened_rows_are_the_numpy_rows_both_tests_keep(k, monkeypatch):
     from hybridplan.search.oracle.compiled import rows_maybe_within_reach
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
-    sc = [random_scenario(1000, seed=1, clearance=0.3), random_scenario(400, seed=0),
-          random_scenario(5000, seed=2, radius_range=(0.5 * 0.2 ** 0.5, 2.0 * 0.2 ** 0.5)),
-          mixed_world(0), mixed_world(2)][k]
-    prob, S, G = problem.prepare(sc, 1e-10)
+    prob, S, G = problem.prepare(_SCREEN_WORLDS[k](), 1e-10)
     rng = np.random.default_rng(k)
     rows = dropped = 0
     for size in (1, 24, 24, 7):
