@@ -192,6 +192,15 @@ def _table_rows(prob, disks):
     return T, a[ok], i_lo[ok], other[ok], typ[ok], th_i[ok], th_o[ok]
 
 
+def _screened(prob, T, a, disks, i_lo, other, typ, th_i):
+    """The reach screen's answer (:func:`.compiled.maybe_within`) for each row, one row at a time."""
+    from hybridplan.search.oracle.compiled import maybe_within
+
+    m = reach.margin(prob)
+    return np.array([maybe_within(T, t, int(disks[t]), j, ty, il, th, prob.C, prob.R, m) for t, j, ty, il, th
+                     in zip(a.tolist(), other.tolist(), typ.tolist(), i_lo.tolist(), th_i.tolist())], dtype=bool)
+
+
 #: the worlds of the screen's tests: circles with and without clearance, a crowded world, polygons
 #: with point-disks (clearance 0)
 _SCREEN_WORLDS = (lambda: random_scenario(1000, seed=1, clearance=0.3), lambda: random_scenario(400, seed=0),
@@ -204,8 +213,6 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
     """The screen before the tangent points are computed drops no row that the exact reach test
     keeps, and most of those it drops: circles with and without clearance, a crowded world, and
     polygons with point-disks (clearance 0)."""
-    from hybridplan.search.oracle.compiled import rows_maybe_within_reach
-
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
     prob, S, G = problem.prepare(_SCREEN_WORLDS[k](), 1e-10)
     rng = np.random.default_rng(k)
@@ -213,9 +220,7 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
     for _ in range(4):
         disks = rng.choice(prob.m, min(24, prob.m), replace=False)
         T, a, i_lo, other, typ, th_i, th_o = _table_rows(prob, disks)
-        maybe = np.empty(len(a), dtype=bool)
-        rows_maybe_within_reach(T, np.arange(len(a)), a, disks, i_lo, other, typ, th_i, prob.C, prob.R,
-                                reach.margin(prob), maybe)
+        maybe = _screened(prob, T, a, disks, i_lo, other, typ, th_i)
         own = disks[a]
         dep = prob.C[own] + prob.R[own][:, None] * geometry._unit(th_i)
         arr = prob.C[other] + prob.R[other][:, None] * geometry._unit(th_o)
@@ -231,11 +236,10 @@ def test_reach_screen_drops_only_rows_the_exact_test_drops(k, monkeypatch):
 def test_screened_rows_are_the_numpy_rows_both_tests_keep(k, monkeypatch):
     """The compiled pass of a batch's first row filters (:func:`.tables._screened_rows`) gives, bit for
     bit and in the same order, the rows of :func:`.geometry._bitangent_angles` whose own end
-    :meth:`ends_valid_on` finds free and which :func:`.compiled.rows_maybe_within_reach` keeps:
+    :meth:`ends_valid_on` finds free and which :func:`.compiled.maybe_within` keeps:
     circles with and without clearance, a crowded world, polygons with point-disks (clearance 0),
     batches of one disk and of many. Most pairs' rows are dropped by one test or the other."""
     from hybridplan.search.oracle import tables
-    from hybridplan.search.oracle.compiled import rows_maybe_within_reach
 
     monkeypatch.setattr(reach, "MIN_DISKS", 0)
     prob, S, G = problem.prepare(_SCREEN_WORLDS[k](), 1e-10)
@@ -251,10 +255,7 @@ def test_screened_rows_are_the_numpy_rows_both_tests_keep(k, monkeypatch):
         i_lo = lo == disks[a]
         other, th_i, th_o = np.where(i_lo, hi, lo), np.where(i_lo, tlo, thi), np.where(i_lo, thi, tlo)
         ok = prob.ends_valid_on(disks, a, th_i)
-        maybe = np.empty(len(a), dtype=bool)
-        rows_maybe_within_reach(T, np.arange(len(a)), a, disks, i_lo, other, typ, th_i, prob.C, prob.R,
-                                reach.margin(prob), maybe)
-        keep = ok & maybe
+        keep = ok & _screened(prob, T, a, disks, i_lo, other, typ, th_i)
         want = (lo, hi, typ, i_lo, other, th_i, th_o, a)
         got = tables._screened_rows(prob, T, disks, I, J, pa)
         for x, y in zip(got, want):

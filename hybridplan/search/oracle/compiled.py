@@ -10,10 +10,10 @@ per element:
   least ``tau + slack`` kept per bin (as ``np.minimum.at`` does); :func:`open_counts` the open bins
   left after a round; :func:`reach_batch` every round of a batch and its blocked bins in one call;
 - :func:`.compiled_candidates.kept_pairs` (a module of its own): :func:`.reach.candidate_pairs`;
-- :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`; :func:`rows_maybe_within_reach`, a
-  screen before it that needs no tangent point (it drops only rows the exact test drops; per row
-  :func:`maybe_within`, which :mod:`.compiled_rows` shares); :func:`count_below` and
-  :func:`count_at_most`, ``np.searchsorted``'s counts for the run lookups;
+- :func:`rows_within_reach`: :func:`.reach.rows_reachable_of`; :func:`maybe_within`, a screen of
+  one row before it that needs no tangent point (it drops only rows the exact test drops; run by
+  :mod:`.compiled_rows`); :func:`count_below` and :func:`count_at_most`, ``np.searchsorted``'s
+  counts for the run lookups;
 - :func:`near_blocked`: the exact part of :func:`.tables._near_test`;
 - :func:`segments_hit` and :func:`points_in_circles`: the grown circles' part of
   :meth:`.problem._Problem.segments_free_batch` and :meth:`.problem._Problem.points_blocked`;
@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["cover_bins", "open_counts", "reach_batch", "count_below", "count_at_most", "rows_within_reach",
-           "rows_maybe_within_reach", "maybe_within", "near_blocked", "segments_hit",
+           "maybe_within", "near_blocked", "segments_hit",
            "points_in_circles", "arc_rows"]
 
 
@@ -277,10 +277,10 @@ def rows_within_reach(T, a, center, dep, arr, m, out):
 
 
 @njit(cache=True, nogil=True)
-def rows_maybe_within_reach(T, sel, a, own, i_lo, other, typ, theta, C, R, m, out):
-    """A screen of bitangent rows ``sel`` before their points are computed: ``out[k]`` False only where
-    :func:`rows_within_reach` surely finds row ``r = sel[k]`` too long (type ``typ[r]``, from disk
-    ``own[a[r]]`` at angle ``theta[r]``, the pair's lower disk when ``i_lo[r]``, to disk ``other[r]``).
+def maybe_within(T, t, i, j, typ, i_lo, theta, C, R, m):
+    """A screen of a bitangent row before its points are computed: False only where
+    :func:`rows_within_reach` surely finds it too long. The row is of type ``typ``, from disk ``i``
+    (the pair's lower disk when ``i_lo``) at angle ``theta`` to disk ``j``, in table ``t`` of ``T``.
 
     A bitangent's length is ``sqrt(d^2 - (R_i -+ R_j)^2)`` (outer / inner), and it leaves its tangent
     point along ``theta + s pi / 2``, perpendicular to the radius, with ``s = -1`` for types 0 and 2
@@ -291,16 +291,6 @@ def rows_maybe_within_reach(T, sel, a, own, i_lo, other, typ, theta, C, R, m, ou
     more bins either way (a direction off by less than a bin), both sides where the segment is too
     short for a sure side, and allows the points' rounding (``slack``) in the length: it drops only
     what the exact test drops."""
-    for k in range(len(sel)):
-        r = sel[k]
-        t = a[r]
-        out[k] = maybe_within(T, t, own[t], other[r], typ[r], i_lo[r], theta[r], C, R, m)
-
-
-@njit(cache=True, nogil=True)
-def maybe_within(T, t, i, j, typ, i_lo, theta, C, R, m):
-    """:func:`rows_maybe_within_reach` of one row: a bitangent of type ``typ`` from disk ``i`` (the
-    pair's lower disk when ``i_lo``) at angle ``theta`` to disk ``j``, table ``t`` of ``T``."""
     bins = T.shape[1]
     two_pi = 2.0 * math.pi
     dpsi = two_pi / bins
