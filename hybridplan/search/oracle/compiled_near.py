@@ -34,7 +34,8 @@ def nearest_circles(centers, k, k_sorted, C, n_circles, box, start, items, dist,
     walked block holds every centre closer than its distance to the block's nearest edge inside
     the grid (less a margin for the grid's rounding of centres on cell edges); once ``k``
     circles are that close, no other circle is nearer than the ``k``-th. The ``k`` least squared
-    distances are selected, then the ``k_sorted`` least of those, which are sorted."""
+    distances are selected, then the ``k_sorted`` least of those, which are sorted (a shell sort:
+    NumPy's sorts cost seconds of compilation in Numba)."""
     x0, y0, h = box[0], box[1], box[2]
     nx, ny = int(box[3]), int(box[4])
     cand = np.empty(max(4 * k, 64), np.int64)
@@ -59,8 +60,7 @@ def nearest_circles(centers, k, k_sorted, C, n_circles, box, start, items, dist,
                             if j >= n_circles:
                                 continue
                             if n == len(cand):
-                                cand = np.concatenate((cand, np.empty(len(cand), np.int64)))
-                                d2 = np.concatenate((d2, np.empty(len(d2))))
+                                cand, d2 = _grown(cand, d2)
                             dx, dy = C[j, 0] - qx, C[j, 1] - qy
                             cand[n] = j
                             d2[n] = dx * dx + dy * dy
@@ -92,12 +92,33 @@ def nearest_circles(centers, k, k_sorted, C, n_circles, box, start, items, dist,
             r += 1
         _select(d2, cand, 0, n, k)
         _select(d2, cand, 0, k, k_sorted)
-        order = np.argsort(d2[:k_sorted])
-        for e in range(k_sorted):
-            idx[t, e] = cand[order[e]]
-            dist[t, e] = math.sqrt(d2[order[e]])
-        for e in range(k_sorted, k):
+        _shell_sort(d2, cand, k_sorted)
+        for e in range(k):
             idx[t, e] = cand[e]
+        for e in range(k_sorted):
+            dist[t, e] = math.sqrt(d2[e])
+
+
+@njit(cache=True, nogil=True)
+def _grown(cand, d2):
+    """The candidate buffers, twice as long."""
+    c2, e2 = np.empty(2 * len(cand), np.int64), np.empty(2 * len(d2))
+    c2[:len(cand)] = cand
+    e2[:len(d2)] = d2
+    return c2, e2
+
+
+@njit(cache=True, nogil=True)
+def _shell_sort(d2, cand, n):
+    """Sort ``d2[:n]`` (and ``cand`` with it) ascending, in place (Ciura's gaps)."""
+    for gap in (57, 23, 10, 4, 1):
+        for i in range(gap, n):
+            v, w = d2[i], cand[i]
+            j = i
+            while j >= gap and d2[j - gap] > v:
+                d2[j], cand[j] = d2[j - gap], cand[j - gap]
+                j -= gap
+            d2[j], cand[j] = v, w
 
 
 @njit(cache=True, nogil=True)

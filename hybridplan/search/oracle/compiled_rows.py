@@ -115,7 +115,13 @@ def runs_subset(run_start, run_end, base):
         total += cnt[i]
     if 4 * total >= len(run_start):
         return run_start[:0], run_end[:0], True
-    order = np.argsort(lo, kind="mergesort")
+    order = np.arange(nb)
+    for i in range(1, nb):  # (a few disks: an insertion sort by first run, stable)
+        v, j = order[i], i - 1
+        while j >= 0 and lo[order[j]] > lo[v]:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = v
     starts, ends = np.empty(total), np.empty(total)
     c = 0
     for i in order:
@@ -162,8 +168,11 @@ def assemble_rows(nd, keep, status, a, lo, hi, typ, i_lo, other, th_i, th_o, dep
         sl = slot[t]
         beg[t] = 0 if sl < 0 else first[sl]
         end[t] = 0 if sl < 0 else first[sl + 1]
-    cut[:] = counts
-    at = counts[:nd].copy()
+    at = np.empty(nd, np.int64)
+    for t in range(nd):
+        at[t] = counts[t]
+    for t in range(nd + 1):
+        cut[t] = counts[t]
     for r in range(nb + len(ga)):
         if not keep[r]:
             continue
@@ -178,7 +187,10 @@ def assemble_rows(nd, keep, status, a, lo, hi, typ, i_lo, other, th_i, th_o, dep
             out_i[3, w] = sg * 2 + (0 if i_lo[r] else 1)
             out_f[2, w] = th_o[r]
             px, py, qx, qy = dep[r, 0], dep[r, 1], arr[r, 0], arr[r, 1]
-            ax, ay, bx, by = (px, py, qx, qy) if i_lo[r] else (qx, qy, px, py)
+            if i_lo[r]:
+                ax, ay, bx, by = px, py, qx, qy
+            else:
+                ax, ay, bx, by = qx, qy, px, py
         else:
             e = r - nb
             t = ga[e]
