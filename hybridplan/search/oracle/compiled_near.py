@@ -29,11 +29,11 @@ def nearest_circles(centers, k, k_sorted, C, n_circles, box, start, items, dist,
     ``centers``, in place: ``idx[t, :k]`` and, for the first ``k_sorted`` of them, nearest first
     (ties in any order), ``dist[t, :k_sorted]``; the others in any order.
 
-    ``box, start, items``: the grid of :func:`.disk_grid.circle_cells` (the centres of ``centers`` may lie
-    outside its bounding box: the walk then starts at the nearest cell). After ring ``r`` of cells around a centre's cell the
-    walked block holds every centre closer than its distance to the block's nearest edge inside
-    the grid (less a margin for the grid's rounding of centres on cell edges); once ``k``
-    circles are that close, no other circle is nearer than the ``k``-th. The ``k`` least squared
+    ``box, start, items``: the grid of :func:`.disk_grid.circle_cells` (the centres of ``centers``
+    may lie outside its bounding box: the walk then starts at the nearest cell). After ring ``r``
+    of cells around a centre's cell the walked block holds every centre closer than its distance
+    to the block's nearest edge inside the grid (less a margin for the grid's rounding of centres
+    on cell edges); once ``k`` circles are that close, no other circle is nearer than the ``k``-th. The ``k`` least squared
     distances are selected, then the ``k_sorted`` least of those, which are sorted (a shell sort:
     NumPy's sorts cost seconds of compilation in Numba)."""
     x0, y0, h = box[0], box[1], box[2]
